@@ -28,7 +28,7 @@ import numpy as np
 
 from .errors import MotionError, ParameterError
 
-__all__ = ["DensityPeaks", "DensityPeaksResult", "cutoff_distance", "select_centers"]
+__all__ = ["DensityPeaks", "DensityPeaksResult", "cutoff_distance", "nearest_distances", "select_centers"]
 
 _EXACT_DC_POINTS = 2000
 
@@ -346,3 +346,16 @@ class DensityPeaks:
             centers, labels = _drop_small_clusters(order, parent, centers, labels, int(self.min_cluster_size))
         return DensityPeaksResult(labels=labels, rho=rho, delta=delta, gamma=gamma, parent=parent,
                                   centers=centers, d_c=float(d_c))
+
+
+def nearest_distances(Xq, vq, Xr, vr, *, alpha=1.0, beta=1.0, block=1024):
+    """Distance (Eq. 2) from each query point to its nearest reference point, in blocks."""
+    X = np.vstack([np.asarray(Xq, dtype=np.float64), np.asarray(Xr, dtype=np.float64)])
+    v = np.concatenate([np.asarray(vq, dtype=np.float64), np.asarray(vr, dtype=np.float64)])
+    nq = len(Xq)
+    blocks = _Blocks(X, v, alpha, beta, block)
+    out = np.empty(nq)
+    for s in range(0, nq, blocks.block):
+        e = min(s + blocks.block, nq)
+        out[s:e] = blocks.rows(s, e, nq, X.shape[0]).min(axis=1)
+    return out

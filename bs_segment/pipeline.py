@@ -19,6 +19,8 @@ from .features import analysis_step, pose_features, speed
 from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
+from .periods import with_clip_periods
+from .split import split_long_clips
 from .units import unit_segments
 
 __all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
@@ -99,47 +101,88 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     n = motion.n_frames
     X, names = pose_features(motion, rotation=p["rotation"], bones=p["bones"])
     step = analysis_step(motion.fps, p["analysis_fps"])
-    Xa = X[::step]
-    if Xa.shape[0] < MIN_ANALYSIS_SAMPLES:
-        raise MotionError(f"too few frames to segment: {n} frames give {Xa.shape[0]} analysis samples "
+    if (n + step - 1) // step < MIN_ANALYSIS_SAMPLES:
+        raise MotionError(f"too few frames to segment: {n} frames give {(n + step - 1) // step} analysis samples "
                           f"(need at least {MIN_ANALYSIS_SAMPLES})")
-    if np.ptp(Xa, axis=0).max() <= 1e-9:
+    if np.ptp(X[::step], axis=0).max() <= 1e-9:
         raise MotionError("the pose never changes: nothing to segment")
-    afps = motion.fps / step
-    v = speed(Xa)
     t1 = time.perf_counter()
+    top = _read_motion(X, motion.fps, step, p, min_cluster_seconds=p["min_cluster_seconds"],
+                       progress=lambda f, m: report(0.9 * f, m))
+    t2 = time.perf_counter()
+    res, labels, runs, words = top.clustering, top.labels, top.runs, top.words
+    segments, behaviors, stretches = top.segments, top.behaviors, top.stretches
+    if p["split_clips"]:
+        segments, behaviors = split_long_clips(
+            X[::step], speed(X[::step]), step, top, d_c=res.d_c, alpha=p["alpha"], beta=p["beta"],
+            min_apart=p["split_min_apart"], min_clip_frames=max(2 * int(round(p["min_segment_seconds"] * motion.fps)),
+                                                               MIN_ANALYSIS_SAMPLES * step),
+            read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
+                                                 min_cluster_seconds=local_min_cluster_seconds(p)),
+            block=p["block"])
+    if p["cycle_rule"] == "self_similarity":
+        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
+    cuts = [s.start for s in segments[1:]]
+    kws = key_word_cycles(words, stretches)
+    t3 = time.perf_counter()
+    report(1.0, "done")
+    return Segmentation(
+        n_frames=n, fps=motion.fps, analysis_fps=motion.fps / step, step=step, preset=preset, params=p, d_c=res.d_c,
+        rho=res.rho, delta=res.delta, gamma=res.gamma, centers=top.centers, labels=labels, runs=runs,
+        behavior_string=format_runs(runs), key_words=kws, cuts=list(map(int, cuts)), segments=segments,
+        behaviors=behaviors, feature_names=names,
+        timing_s={"features": t1 - t0, "clustering": t2 - t1, "second_look": t3 - t2},
+    )
+
+
+@dataclass
+class _Reading:
+    """Clustering and string analysis of one stretch of frames (sample indices from its start)."""
+
+    clustering: object
+    centers: np.ndarray
+    labels: np.ndarray
+    runs: list
+    words: list
+    segments: list
+    behaviors: list
+    stretches: list
+
+
+def local_min_cluster_seconds(p):
+    """Cluster size for the second look at a clip (see ``split.py``): a behaviour as short as
+    ``min_segment_seconds`` spelled by a key word of up to 3 letters (the paper's longest)
+    holds a third of that per letter."""
+    return p["min_segment_seconds"] / 3.0
+
+
+def _read_motion(X, fps, step, p, *, min_cluster_seconds, progress=None):
+    """Density peaks on ``X[::step]``, then the Behavior String, key words and segments."""
+    n = X.shape[0]
+    Xa = X[::step]
+    v = speed(Xa)
+    afps = fps / step
     share = max(p["neighbor_share"], min(0.25, p["min_neighbors"] / Xa.shape[0]))
     dp = DensityPeaks(alpha=p["alpha"], beta=p["beta"], neighbor_share=share,
                       theta=p["theta"], max_centers=p["max_centers"], block=p["block"],
                       center_rule=p["center_rule"], min_delta=p["min_delta"], min_density=p["min_density"],
-                      min_cluster_size=max(1, int(round(p["min_cluster_seconds"] * afps))))
-    res = dp.fit(Xa, v, progress=lambda f, m: report(0.9 * f, m))
-    t2 = time.perf_counter()
+                      min_cluster_size=max(1, int(round(min_cluster_seconds * afps))))
+    res = dp.fit(Xa, v, progress=progress)
     la, old_of_new = letters_by_first_use(res.labels)
     centers = _centers_in_letter_order(res, old_of_new)
     idx = np.minimum((np.arange(n) + step // 2) // step, la.size - 1)
     labels = la[idx]
     runs = runs_from_labels(labels)
     words = key_words([r.letter for r in runs], min_count=p["min_word_count"])
-    lone_frames = p["lone_letter_seconds"] * motion.fps
-    min_seg = int(round(p["min_segment_seconds"] * motion.fps))
+    lone_frames = p["lone_letter_seconds"] * fps
+    min_seg = int(round(p["min_segment_seconds"] * fps))
     if p["analysis"] == "paper":
         cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=lone_frames)
         segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
     else:
         segments, behaviors, stretches = unit_segments(runs, [w.word for w in words], lone_frames=lone_frames,
                                                        min_segment_frames=max(min_seg, 1))
-    cuts = [s.start for s in segments[1:]]
-    kws = key_word_cycles(words, stretches)
-    t3 = time.perf_counter()
-    report(1.0, "done")
-    return Segmentation(
-        n_frames=n, fps=motion.fps, analysis_fps=afps, step=step, preset=preset, params=p, d_c=res.d_c,
-        rho=res.rho, delta=res.delta, gamma=res.gamma, centers=centers, labels=labels, runs=runs,
-        behavior_string=format_runs(runs), key_words=kws, cuts=list(map(int, cuts)), segments=segments,
-        behaviors=behaviors, feature_names=names,
-        timing_s={"features": t1 - t0, "clustering": t2 - t1, "string_analysis": t3 - t2},
-    )
+    return _Reading(res, centers, labels, runs, words, segments, behaviors, stretches)
 
 
 def _centers_in_letter_order(res, old_of_new):

@@ -21,7 +21,7 @@ Fields (all always present)::
     cuts            [frame, ...]  first frame of every segment but the first
     segments        [{"start", "end" (inclusive), "behavior", "word", "cycle_frames", "cycle_seconds"}, ...]
     behaviors       [{"id", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
-    timing_s        {"read"?, "features", "clustering", "string_analysis", ...}
+    timing_s        {"read"?, "features", "clustering" (with the string analysis), "second_look", ...}
 
 Additions to this schema add fields; a change of meaning bumps the version.
 """

@@ -78,7 +78,7 @@ def _behaviour(rng, n_ch):
 
 
 def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8.0, 12.0),
-                        periods_s=None, fps=120.0, blend_s=0.4, noise_deg=0.3, window_s=0.5):
+                        periods_s=None, fps=120.0, blend_s=0.4, noise_deg=0.3, window_s=0.5, drift_deg=0.0):
     """A synthetic capture and its truth.
 
     Parameters
@@ -101,6 +101,10 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
         Standard deviation of the added noise.
     window_s : float
         Half a second, by default, on each side of the blend is an accepted cut.
+    drift_deg : float
+        Amplitude of a slow drift added to every joint channel (a sine of period 20-40 s
+        and random phase per channel, from a generator of its own so that the rest of
+        the take does not change): one behaviour that wanders, not a new behaviour.
 
     Returns
     -------
@@ -137,6 +141,10 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
             weights[before, a:z] = 1 - ramp
             weights[after, a:z] = ramp
     joints = np.einsum("bn,bnc->nc", weights, poses) + rng.normal(0.0, noise_deg, (n, n_ch))
+    if drift_deg:
+        drng = np.random.default_rng([seed, 1])
+        joints += drift_deg * np.sin(2 * np.pi * t[:, None] / drng.uniform(20.0, 40.0, n_ch)
+                                     + drng.uniform(0.0, 2 * np.pi, n_ch))
     root = np.zeros((n, 6))
     root[:, 2] = np.cumsum(np.full(n, 0.05))
     root[:, 1] = 17.0

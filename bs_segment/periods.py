@@ -1,0 +1,107 @@
+"""A clip's motion cycle from its own poses (the default's ``cycle_rule="self_similarity"``).
+
+The paper measures a cycle as the mean length of the key word's matched windows. That
+needs the behaviour to be spelled by a word: a walk the clustering sees as one long
+letter has no cycle, and a window that spans a pause or the next behaviour is as long as
+that pause. Here the cycle is read from the poses instead:
+
+``D(L)`` = mean distance between the pose at ``t`` and the pose at ``t + L`` over the
+clip (``|p_t - p_{t+L}|``, the pose term of Eq. 2). A cyclic motion comes back to
+itself after one cycle, so ``D`` has a dip there and at its multiples. The cycle is the
+shortest lag with a local minimum of ``D`` whose *dip* (``1 - D(L) / max D(0..L)``) is
+at least three quarters of the deepest dip (so a multiple of the cycle is not taken for
+it); when even the deepest dip is below ``min_dip`` (10 %: the motion never comes back
+closer than 90 % of how far it goes) the clip has no cycle (a held pose, a turn).
+Lags run from ``min_seconds`` (0.25 s) to half the clip (two cycles must fit) or
+``max_seconds`` (10 s), whichever is shorter. The search runs on at most 30 samples per
+second and 4,000 evenly spaced start times; the best lag is then refined at the source
+rate within one coarse step.
+
+Measured (``bench/accuracy.py`` cycle tables): synthetic takes within 3 % of the
+generator's period where the windows rule was within 3 % too and also on clips the
+windows rule left without a cycle; CMU 86_01 jumping 270 and kicking 294 frames (human
+250-270 and 290-320), walking about 206 (human 170-190; the windows rule said 255).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+__all__ = ["clip_period", "with_clip_periods"]
+
+_SEARCH_FPS = 30.0
+_MAX_STARTS = 4000
+
+
+def _mean_gap(X, lags, starts):
+    """``D(L)`` for each lag: mean distance between rows ``t`` and ``t + L`` over ``starts``."""
+    out = np.empty(len(lags))
+    for i, L in enumerate(lags):
+        t = starts[starts + L < X.shape[0]]
+        out[i] = np.sqrt(((X[t + L] - X[t]) ** 2).sum(axis=1)).mean()
+    return out
+
+
+def _starts(n_rows):
+    if n_rows <= _MAX_STARTS:
+        return np.arange(n_rows)
+    return np.linspace(0, n_rows - 1, _MAX_STARTS).round().astype(np.int64)
+
+
+def clip_period(X, fps, *, min_seconds=0.25, max_seconds=10.0, min_dip=0.1):
+    """The motion cycle of a clip in source frames, or None (see the module docstring).
+
+    Parameters
+    ----------
+    X : ndarray of shape (n_frames, n_features)
+        The clip's pose features at the source rate.
+    fps : float
+        Source frame rate.
+
+    Returns
+    -------
+    float or None
+    """
+    X = np.asarray(X, dtype=np.float64)
+    n = X.shape[0]
+    step = max(1, int(round(fps / _SEARCH_FPS)))
+    Xs = X[::step]
+    lo = max(1, int(np.ceil(min_seconds * fps / step)))
+    hi = min(Xs.shape[0] // 2, int(max_seconds * fps / step))
+    if hi < lo + 2:
+        return None
+    lags = np.arange(1, hi + 1)
+    D = _mean_gap(Xs, lags, _starts(Xs.shape[0]))
+    peak = np.maximum.accumulate(D)
+    dip = 1.0 - D / np.where(peak > 0, peak, 1.0)
+    inner = np.arange(max(lo - 1, 1), hi - 1)  # indices with both neighbours
+    is_min = (D[inner] <= D[inner - 1]) & (D[inner] <= D[inner + 1])
+    mins = inner[is_min]
+    if mins.size == 0:
+        return None
+    best = dip[mins].max()
+    if best < min_dip:
+        return None
+    coarse = int(lags[mins[dip[mins] >= 0.75 * best][0]]) * step
+    if step == 1:
+        return float(coarse)
+    fine = np.arange(max(1, coarse - step), min(n // 2, coarse + step) + 1)
+    Df = _mean_gap(X, fine, _starts(n))
+    return float(fine[int(np.argmin(Df))])
+
+
+def with_clip_periods(X, fps, segments, behaviors):
+    """``segments`` and ``behaviors`` with cycles from :func:`clip_period`.
+
+    A behaviour's cycle is the mean of its clips' cycles weighted by clip length (clips
+    without a cycle left out; None when none has one).
+    """
+    segs = [replace(s, cycle_frames=clip_period(X[s.start:s.end + 1], fps)) for s in segments]
+    behs = []
+    for b in behaviors:
+        known = [(segs[i].length, segs[i].cycle_frames) for i in b.clips if segs[i].cycle_frames is not None]
+        cycle = float(sum(w * c for w, c in known) / sum(w for w, _ in known)) if known else None
+        behs.append(replace(b, cycle_frames=cycle))
+    return segs, behs
