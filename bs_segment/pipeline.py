@@ -20,7 +20,7 @@ from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
 from .periods import with_clip_periods
-from .split import split_long_clips
+from .second_look import join_close_behaviors, split_long_clips
 from .units import unit_segments
 
 __all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
@@ -112,14 +112,18 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     t2 = time.perf_counter()
     res, labels, runs, words = top.clustering, top.labels, top.runs, top.words
     segments, behaviors, stretches = top.segments, top.behaviors, top.stretches
+    if p["split_clips"] or p["join_clips"]:
+        Xa = X[::step]
+        va = speed(Xa)
+        look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
     if p["split_clips"]:
+        min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
         segments, behaviors = split_long_clips(
-            X[::step], speed(X[::step]), step, top, d_c=res.d_c, alpha=p["alpha"], beta=p["beta"],
-            min_apart=p["split_min_apart"], min_clip_frames=max(2 * int(round(p["min_segment_seconds"] * motion.fps)),
-                                                               MIN_ANALYSIS_SAMPLES * step),
+            Xa, va, step, top, min_clip_frames=min_clip,
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
-                                                 min_cluster_seconds=local_min_cluster_seconds(p)),
-            block=p["block"])
+                                                 min_cluster_seconds=local_min_cluster_seconds(p)), **look)
+    if p["join_clips"]:
+        segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
     if p["cycle_rule"] == "self_similarity":
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
     cuts = [s.start for s in segments[1:]]
@@ -150,7 +154,7 @@ class _Reading:
 
 
 def local_min_cluster_seconds(p):
-    """Cluster size for the second look at a clip (see ``split.py``): a behaviour as short as
+    """Cluster size for the second look at a clip (see ``second_look.py``): a behaviour as short as
     ``min_segment_seconds`` spelled by a key word of up to 3 letters (the paper's longest)
     holds a third of that per letter."""
     return p["min_segment_seconds"] / 3.0

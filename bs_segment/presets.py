@@ -81,8 +81,10 @@ PARAMETERS = {
     "analysis": (_choice(("paper", "units")), "string analysis: paper (Section IV.B cut rule) or units (units.py)"),
     "lone_letter_seconds": (_num(0.0), "a lone letter lasting longer is its own behaviour (paper: 600 frames at 120 fps)"),
     "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins its longer neighbour"),
-    "split_clips": (_bool, "read every clip of at least 2 x min_segment_seconds again on its own (split.py)"),
-    "split_min_apart": (_num(0.0, lo_open=True), "second look: keep a local cut whose pieces are this many d_c apart"),
+    "split_clips": (_bool, "read every clip of at least 2 x min_segment_seconds again on its own (second_look.py)"),
+    "join_clips": (_bool, "join behaviours whose frames are not apart and never neighbours (second_look.py)"),
+    "behavior_apart": (_num(0.0, lo_open=True),
+                       "second look: frames this many d_c apart (median nearest-frame distance) are different behaviours"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
                    "clip cycles: windows (paper: mean matched window of the key word) or self_similarity (periods.py)"),
     "bones": (_bones, "use only these joints (None: all but the root)"),
@@ -108,7 +110,8 @@ PRESETS = {
         "lone_letter_seconds": 5.0,
         "min_segment_seconds": 0.0,
         "split_clips": False,
-        "split_min_apart": 2.0,
+        "join_clips": False,
+        "behavior_apart": 3.0,
         "cycle_rule": "windows",
         "bones": None,
         "block": 1024,
@@ -118,7 +121,7 @@ PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=30.0, center_rule="delta",
     min_delta=1.0,
     min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=2.0, min_segment_seconds=3.0,
-    split_clips=True, cycle_rule="self_similarity")
+    split_clips=True, join_clips=True, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall of cuts on
 #: CMU 86_01 + 86_09 (``python bench/accuracy.py``; the paper preset gets 0.50/0.20) and, beside

@@ -1,0 +1,232 @@
+"""Second look at the clips, with the poses themselves: split clips that hold two
+behaviours, join behaviours that are one.
+
+Both rules use one yardstick: two sets of frames are *apart* by the median distance
+from a frame of either set to the nearest frame of the other (the larger of the two
+directions; Dubuisson & Jain's modified Hausdorff distance with a median), counted in
+the whole take's ``d_c``. At ``behavior_apart`` (3) ``d_c`` or more they are different
+behaviours.
+
+**Split** (``split_clips``). The clusters of the whole take are drawn at its scale. Two
+behaviours that share poses at that scale end up in one clip: on CMU 86_01 a leg kick
+and the punches after it spell one alternation of the same two letters. So every clip
+at least twice the shortest clip (``2 * min_segment_seconds``) is read again on its own:
+density peaks on the clip's frames alone, with ``d_c`` from the clip's own distances
+(finer than the take's) and clusters down to a third of ``min_segment_seconds`` (a
+behaviour as short as the shortest clip, spelled by a key word of up to 3 letters, the
+paper's longest, holds that much per letter), then the same string analysis. A cut of
+that local reading is kept only when the pieces it separates are apart (tested left to
+right; a rejected cut joins its right piece to the piece on its left). Pieces keep the
+clip's word (the take's string spells them alike: that is why they shared a clip); the
+piece holding the clip's first local behaviour keeps the clip's behaviour id, every
+other local behaviour becomes a behaviour of its own.
+
+**Join** (``join_clips``). The same behaviour can come out under two words (on CMU 86_01
+the third walk is spelled by one letter, the first two by a two-letter word). Two
+behaviours none of whose clips are neighbours (a cut between neighbours was the
+analysis's call) become one when they are not apart, closest pair first (single
+linkage), never joining groups that have neighbouring clips.
+
+Measured (``bench/accuracy.py`` and development runs over seeded takes, every distance
+in the take's ``d_c``): CMU 86_01 kick vs punch pieces 3.9 (split, inside the window
+4015-4115); seeded takes with 15-25 s clips, plain or with a slow 3 degree drift of
+every joint: 8 local cuts inside one behaviour, all at most 1.05 (rejected; at 0.01 they
+would be kept). CMU cut scores are the same for any threshold from 2.5 to 3.5. Join on
+CMU: the walks of 86_01 are 1.1-2.7 apart, 86_09's 2.3; clips of different behaviours
+that are not neighbours at least 3.5 (86_01 ARI 0.59 -> 0.80; the generated takes are
+unchanged). 3 sits between 2.7 and 3.5; it is read off these two takes, so it is the
+least general constant of the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+
+from .cuts import Behavior, Segment
+from .density_peaks import nearest_distances
+from .errors import MotionError
+
+__all__ = ["split_long_clips", "join_close_behaviors", "clips_apart"]
+
+_MAX_QUERY = 2000
+_MAX_REFERENCE = 8000
+
+
+def _spaced(n, limit):
+    """At most ``limit`` evenly spaced indices of ``range(n)``."""
+    return np.arange(n) if n <= limit else np.linspace(0, n - 1, limit).round().astype(np.int64)
+
+
+def clips_apart(Xa, va, rows_a, rows_b, *, alpha=1.0, beta=0.0, block=1024, max_query=_MAX_QUERY,
+                max_reference=_MAX_REFERENCE):
+    """Median nearest-neighbour distance between two sets of points, the larger direction.
+
+    ``rows_a``/``rows_b`` are row indices of ``Xa`` (a ``range`` or a sequence); at most
+    ``max_query`` query and ``max_reference`` reference points are used per direction,
+    evenly spaced.
+    """
+    out = 0.0
+    for q, r in ((rows_a, rows_b), (rows_b, rows_a)):
+        q = np.asarray(q)[_spaced(len(q), max_query)]
+        r = np.asarray(r)[_spaced(len(r), max_reference)]
+        d = nearest_distances(Xa[q], va[q], Xa[r], va[r], alpha=alpha, beta=beta, block=block)
+        out = max(out, float(np.median(d)))
+    return out
+
+
+def _kept_pieces(seg, local, rows_of, apart):
+    """Pieces ``(start, end, local behaviour)`` of clip ``seg`` after testing each local cut."""
+    ls = [(seg.start + s.start, seg.start + s.end, s.behavior) for s in local.segments]
+    kept = [list(ls[0])]
+    for s, e, b in ls[1:]:
+        if apart(rows_of(kept[-1][0], kept[-1][1]), rows_of(s, e)):
+            kept.append([s, e, b])
+        else:
+            kept[-1][1] = e
+    return [tuple(p) for p in kept]
+
+
+def _windows(stretches, word, start, end):
+    """Window lengths of ``word``'s stretches whose windows start in ``start..end``."""
+    if not word:
+        return []
+    key = frozenset(word)
+    return [L for st in stretches if frozenset(st.word) == key
+            for L, t in zip(st.windows, st.window_starts) if start <= t <= end]
+
+
+def _mean(values):
+    return float(np.mean(values)) if values else None
+
+
+def _rows_of(step, n_rows):
+    """Analysis rows ``r`` of source frames ``s..e`` (frame ``f`` is row ``(f + step // 2) // step``)."""
+    def rows(s, e):
+        lo = min((s + step // 2) // step, n_rows - 1)
+        hi = min((e + step // 2) // step, n_rows - 1)
+        return range(lo, hi + 1)
+    return rows
+
+
+def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_clip_frames, read_local,
+                     block=1024):
+    """Segments and behaviours after the second look (see the module docstring).
+
+    Parameters
+    ----------
+    Xa, va : ndarray
+        Analysis-rate features and speeds of the whole take (row ``r`` is frame ``r * step``).
+    step : int
+        Source frames per analysis row.
+    reading : object
+        The whole take's reading: ``segments``, ``behaviors`` and ``stretches``.
+    d_c : float
+        The whole take's cutoff distance.
+    min_apart : float
+        A local cut is kept when its pieces are at least this many ``d_c`` apart.
+    min_clip_frames : int
+        Clips shorter than this (source frames) are not read again.
+    read_local : callable
+        ``read_local(start, end)`` reads frames ``start..end`` on their own (an object with
+        ``segments``); it may raise MotionError (e.g. a pose that never changes).
+
+    Returns
+    -------
+    (segments, behaviors)
+        ``reading``'s own lists when no clip splits.
+    """
+    rows_of = _rows_of(step, Xa.shape[0])
+
+    def apart(ra, rb):
+        return clips_apart(Xa, va, ra, rb, alpha=alpha, beta=beta, block=block) >= min_apart * d_c
+
+    pieces = []  # (start, end, behaviour key, clip index)
+    split = set()
+    for ci, seg in enumerate(reading.segments):
+        local = None
+        if seg.length >= min_clip_frames:
+            try:
+                local = read_local(seg.start, seg.end)
+            except MotionError:
+                local = None
+        kept = _kept_pieces(seg, local, rows_of, apart) if local is not None and len(local.segments) > 1 else []
+        if len(kept) < 2:
+            pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
+            continue
+        split.add(seg.behavior)
+        first = kept[0][2]
+        for s, e, b in kept:
+            pieces.append((s, e, ("take", seg.behavior) if b == first else ("clip", ci, b), ci))
+    if not split:
+        return reading.segments, reading.behaviors
+    ids = {}
+    for _, _, key, _ in pieces:
+        ids.setdefault(key, len(ids))
+    segments = []
+    for s, e, key, ci in pieces:
+        seg = reading.segments[ci]
+        cycle = seg.cycle_frames if key[0] == "take" and key[1] not in split else \
+            _mean(_windows(reading.stretches, seg.word, s, e))
+        segments.append(Segment(int(s), int(e), ids[key], seg.word, cycle))
+    old = {b.id: b for b in reading.behaviors}
+    behaviors = []
+    for key, bid in ids.items():
+        clips = tuple(i for i, sg in enumerate(segments) if sg.behavior == bid)
+        if key[0] == "take" and key[1] not in split:
+            cycle = old[key[1]].cycle_frames
+        else:
+            cycle = _mean([L for i in clips for L in _windows(reading.stretches, segments[i].word,
+                                                              segments[i].start, segments[i].end)])
+        behaviors.append(Behavior(bid, segments[clips[0]].word, clips, cycle))
+    return segments, behaviors
+
+
+
+def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta, min_apart, block=1024):
+    """Behaviours that are not apart joined into one (see the module docstring).
+
+    Returns ``(segments, behaviors)``; the input lists when nothing joins. Ids count 0, 1,
+    ... in order of first appearance; a joined behaviour takes the word of its first clip
+    and the length-weighted mean of its clips' cycles.
+    """
+    n_beh = len(behaviors)
+    if n_beh < 2:
+        return segments, behaviors
+    rows_of = _rows_of(step, Xa.shape[0])
+    pooled = {}
+    for b in behaviors:
+        rows = np.concatenate([np.asarray(rows_of(segments[i].start, segments[i].end)) for i in b.clips])
+        pooled[b.id] = rows[_spaced(rows.size, 2000)]
+    touching = {frozenset((a.behavior, b.behavior)) for a, b in zip(segments, segments[1:])}
+    pairs = []
+    for i, a in enumerate(behaviors):
+        for b in behaviors[i + 1:]:
+            if frozenset((a.id, b.id)) in touching:
+                continue
+            d = clips_apart(Xa, va, pooled[a.id], pooled[b.id], alpha=alpha, beta=beta, block=block,
+                            max_query=500, max_reference=2000)
+            if d < min_apart * d_c:
+                pairs.append((d, a.id, b.id))
+    if not pairs:
+        return segments, behaviors
+    group = {b.id: {b.id} for b in behaviors}
+    for _, a, b in sorted(pairs):
+        ga, gb = group[a], group[b]
+        if ga is gb or any(frozenset((x, y)) in touching for x in ga for y in gb):
+            continue
+        merged = ga | gb
+        for k in merged:
+            group[k] = merged
+    ids = {}
+    for s in segments:
+        ids.setdefault(min(group[s.behavior]), len(ids))
+    new = [replace(s, behavior=ids[min(group[s.behavior])]) for s in segments]
+    out = []
+    for bid in range(len(ids)):
+        clips = tuple(i for i, s in enumerate(new) if s.behavior == bid)
+        known = [(new[i].length, new[i].cycle_frames) for i in clips if new[i].cycle_frames is not None]
+        cycle = float(sum(w * c for w, c in known) / sum(w for w, _ in known)) if known else None
+        out.append(Behavior(bid, new[clips[0]].word, clips, cycle))
+    return new, out
