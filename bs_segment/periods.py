@@ -29,7 +29,7 @@ from dataclasses import replace
 
 import numpy as np
 
-__all__ = ["clip_period", "with_clip_periods"]
+__all__ = ["clip_period", "with_clip_periods", "weighted_cycle"]
 
 _SEARCH_FPS = 30.0
 _MAX_STARTS = 4000
@@ -99,9 +99,10 @@ def with_clip_periods(X, fps, segments, behaviors):
     without a cycle left out; None when none has one).
     """
     segs = [replace(s, cycle_frames=clip_period(X[s.start:s.end + 1], fps)) for s in segments]
-    behs = []
-    for b in behaviors:
-        known = [(segs[i].length, segs[i].cycle_frames) for i in b.clips if segs[i].cycle_frames is not None]
-        cycle = float(sum(w * c for w, c in known) / sum(w for w, _ in known)) if known else None
-        behs.append(replace(b, cycle_frames=cycle))
-    return segs, behs
+    return segs, [replace(b, cycle_frames=weighted_cycle(segs, b.clips)) for b in behaviors]
+
+
+def weighted_cycle(segments, clips):
+    """Mean cycle of ``segments[clips]`` weighted by clip length (clips without one left out), or None."""
+    known = [(segments[i].length, segments[i].cycle_frames) for i in clips if segments[i].cycle_frames is not None]
+    return float(sum(w * c for w, c in known) / sum(w for w, _ in known)) if known else None

@@ -1,4 +1,7 @@
-"""The whole method: features -> density peaks -> Behavior String -> key words -> cuts.
+"""The whole method: features -> density peaks -> Behavior String -> key words -> cuts,
+then (default preset) a second look at the clips with the poses themselves
+(``second_look.py``: split long clips, join behaviours) and cycles from the poses
+(``periods.py``).
 
 All positions are 0-based sample indices of the source motion; the report turns them
 into source frame numbers.

@@ -128,9 +128,10 @@ PRESETS["default"] = dict(
 #: it, the share of true cuts found on three families of generated takes: seeded cyclic takes
 #: (``bs_segment.synthetic``), the same with a held, swaying pose between two behaviours, and
 #: the walk / wave / squat rigs of ``tests/binary``, and short 30 fps takes (6-8 s clips). The
-#: default scores CMU 0.70/0.70 and finds every generated cut (48/48, 8/8, 8/8, 18/18) with no
-#: false one. A setting that won on CMU alone (0.80/0.80) found 0 of 8 cuts around held poses
-#: and 2 of 8 on the squat rigs: not kept.
+#: default scores CMU 0.73/0.80 (ARI 0.81) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
+#: and 12/12 each on 15-25 s clips, plain and drifting) with no false one. A string-analysis
+#: setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8 cuts around
+#: held poses and 2 of 8 on the squat rigs: not kept.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
@@ -150,6 +151,14 @@ DEFAULT_CHANGES = {
     "analysis": "units (units.py): cuts at both ends of every behaviour, lone letters from 2 s (5 s: CMU 5/7), "
                 "clips of 3 s at least (none: 99 cuts reported for 48 on the generated takes); the paper's "
                 "end-only cut rule misses every behaviour that is one long letter and over-cuts the rest",
+    "split_clips": "on (second_look.py): clips of 6 s or more are read again on their own and split where the "
+                   "pieces are 3 d_c apart; CMU 0.70/0.70 -> 0.73/0.80 (86_01 kick -> punch found), no "
+                   "generated take changes (8 local cuts inside drifting behaviours rejected)",
+    "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
+                  "are one; CMU ARI 0.71 -> 0.81 (the three walks of 86_01 get one id), generated takes unchanged",
+    "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
+                  "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
+                  "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",
 }
 
 

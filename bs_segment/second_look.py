@@ -47,6 +47,7 @@ import numpy as np
 from .cuts import Behavior, Segment
 from .density_peaks import nearest_distances
 from .errors import MotionError
+from .periods import weighted_cycle
 
 __all__ = ["split_long_clips", "join_close_behaviors", "clips_apart"]
 
@@ -81,9 +82,9 @@ def _kept_pieces(seg, local, rows_of, apart):
     ls = [(seg.start + s.start, seg.start + s.end, s.behavior) for s in local.segments]
     kept = [list(ls[0])]
     for s, e, b in ls[1:]:
-        if apart(rows_of(kept[-1][0], kept[-1][1]), rows_of(s, e)):
+        if b != kept[-1][2] and apart(rows_of(kept[-1][0], kept[-1][1]), rows_of(s, e)):
             kept.append([s, e, b])
-        else:
+        else:  # rejected, or the same local behaviour as the (grown) piece before
             kept[-1][1] = e
     return [tuple(p) for p in kept]
 
@@ -183,7 +184,6 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
     return segments, behaviors
 
 
-
 def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta, min_apart, block=1024):
     """Behaviours that are not apart joined into one (see the module docstring).
 
@@ -226,7 +226,5 @@ def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta,
     out = []
     for bid in range(len(ids)):
         clips = tuple(i for i, s in enumerate(new) if s.behavior == bid)
-        known = [(new[i].length, new[i].cycle_frames) for i in clips if new[i].cycle_frames is not None]
-        cycle = float(sum(w * c for w, c in known) / sum(w for w, _ in known)) if known else None
-        out.append(Behavior(bid, new[clips[0]].word, clips, cycle))
+        out.append(Behavior(bid, new[clips[0]].word, clips, weighted_cycle(new, clips)))
     return new, out

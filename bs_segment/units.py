@@ -21,7 +21,11 @@ moving each cut to the best two-group split of the poses near it (least squares 
 nearest-neighbour side vote: both lower, e.g. 0.80 -> 0.70 on an earlier setting);
 merging letter runs shorter than 0.2 s into their neighbours before counting words
 (lower on every setting tried); joining neighbouring clips whose letters overlap (no
-gain on CMU at this setting, and misses on generated takes).
+gain on CMU at this setting, and misses on generated takes); moving a cut back to where
+the density falls below a fraction of the ending clip's median density (a transition
+belongs to the behaviour it leads into): CMU 8 -> 9 correct of 11 between fractions 0.15
+and 0.3, 6 at 0.5, generated cuts move 0.08 s off the blend centres on average; our CMU
+cuts are as often early as late (6 and 4 of 10), so the one gain is not a bias it corrects.
 """
 
 from __future__ import annotations

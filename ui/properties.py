@@ -32,7 +32,8 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         description="Parameter set of the core",
         items=(
             ('default', "Default", "Rotation vectors, every density peak beyond d_c with 3 s of frames, "
-                                   "behaviour units (the benchmarked setting)"),
+                                   "behaviour units, a second look at long clips, cycles read from the poses "
+                                   "(the benchmarked setting)"),
             ('paper', "Paper", "The paper's method literally: raw Euler angles at the source rate"),
         ),
         default='default',

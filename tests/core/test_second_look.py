@@ -95,3 +95,20 @@ def test_neighbouring_clips_are_never_joined():
                                        min_apart=3.0)
     ids = [s.behavior for s in new_segs]
     assert ids[0] != ids[1] and ids[3] in (ids[0], ids[1])
+
+
+def test_a_rejected_cut_never_leaves_two_neighbours_of_one_local_behaviour():
+    from types import SimpleNamespace
+
+    from bs_segment.second_look import _kept_pieces
+
+    clip = Segment(1000, 1299, 0, "AB", None)
+    local = SimpleNamespace(segments=[Segment(0, 99, 0, "C", None), Segment(100, 199, 1, "D", None),
+                                      Segment(200, 299, 0, "C", None)])
+    rows = lambda s, e: range(s, e + 1)  # noqa: E731
+    every = _kept_pieces(clip, local, rows, lambda a, b: True)
+    assert every == [(1000, 1099, 0), (1100, 1199, 1), (1200, 1299, 0)]
+    # the first cut is rejected: C+D is one piece of local behaviour 0, and the last C joins it
+    seen = []
+    first_rejected = _kept_pieces(clip, local, rows, lambda a, b: seen.append(1) or len(seen) > 1)
+    assert first_rejected == [(1000, 1299, 0)]
