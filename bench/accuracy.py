@@ -153,8 +153,10 @@ def cmu_cut_frame(cut: int, motion) -> int:
 
 
 #: harder generated takes, each a failure seen in development: a held pose between cycles,
-#: a fast squat between swings, short 6-8 s clips at 30 fps
-HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "short-2", "short-3")
+#: a fast squat between swings, short 6-8 s clips at 30 fps, long 15-25 s clips whose joints
+#: drift slowly by 3 degrees (a second look without its apartness test cuts inside them)
+HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "short-2", "short-3",
+               "drift-0", "drift-1")
 
 
 def load_hard_trial(name: str) -> Trial:
@@ -165,6 +167,9 @@ def load_hard_trial(name: str) -> Trial:
     elif kind == "squat":
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
+    elif kind == "drift":
+        motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(15.0, 25.0), drift_deg=3.0)
+        note = f"make_synthetic_take(seed={seed}, clip_seconds=(15, 25), drift_deg=3)"
     else:
         motion, truth = bs.make_synthetic_take(seed=int(seed), fps=30.0, clip_seconds=(6.0, 8.0))
         note = f"make_synthetic_take(seed={seed}, fps=30, clip_seconds=(6, 8))"
@@ -515,7 +520,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, cmu, synthetic, hard "
+                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, cmu, synthetic, hard "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
