@@ -123,6 +123,7 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
         segments, behaviors = split_long_clips(
             Xa, va, step, top, min_clip_frames=min_clip,
+            min_piece_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
                                                  min_cluster_seconds=local_min_cluster_seconds(p)), **look)
     if p["join_clips"]:

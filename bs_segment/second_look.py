@@ -14,9 +14,13 @@ at least twice the shortest clip (``2 * min_segment_seconds``) is read again on 
 density peaks on the clip's frames alone, with ``d_c`` from the clip's own distances
 (finer than the take's) and clusters down to a third of ``min_segment_seconds`` (a
 behaviour as short as the shortest clip, spelled by a key word of up to 3 letters, the
-paper's longest, holds that much per letter), then the same string analysis. A cut of
-that local reading is kept only when the pieces it separates are apart (tested left to
-right; a rejected cut joins its right piece to the piece on its left). Pieces keep the
+paper's longest, holds that much per letter), then the same string analysis. Each cut of
+that local reading, left to right, is placed where the local letters on its two sides
+differ most (the total variation distance between the two sides' letter shares, at least
+``min_segment_seconds`` from either end) and kept only when the pieces it separates are
+apart; a rejected cut joins its right piece to the piece on its left. (The local string
+can spell one behaviour with more letters than a key word holds; its units then end
+anywhere, but its letters still change where the behaviour does.) Pieces keep the
 clip's word (the take's string spells them alike: that is why they shared a clip); the
 piece holding the clip's first local behaviour keeps the clip's behaviour id, every
 other local behaviour becomes a behaviour of its own.
@@ -31,7 +35,10 @@ Measured (``bench/accuracy.py`` and development runs over seeded takes, every di
 in the take's ``d_c``): CMU 86_01 kick vs punch pieces 3.9 (split, inside the window
 4015-4115); seeded takes with 15-25 s clips, plain or with a slow 3 degree drift of
 every joint: 8 local cuts inside one behaviour, all at most 1.05 (rejected; at 0.01 they
-would be kept). CMU cut scores are the same for any threshold from 2.5 to 3.5. Join on
+would be kept). Seeded takes (seeds 0-5) read with clusters that must hold 15 or 25 s, so
+that the take-level reading merges behaviours: 36 of 36 cuts with the second look, 4 of
+36 without (19 of 24 on seeds 0-3 before cuts were placed by the letter shares). CMU cut
+scores are the same for any threshold from 2.5 to 3.5. Join on
 CMU: the walks of 86_01 are 1.1-2.7 apart, 86_09's 2.3; clips of different behaviours
 that are not neighbours at least 3.5 (86_01 ARI 0.59 -> 0.80; the generated takes are
 unchanged). 3 sits between 2.7 and 3.5; it is read off these two takes, so it is the
@@ -77,14 +84,40 @@ def clips_apart(Xa, va, rows_a, rows_b, *, alpha=1.0, beta=0.0, block=1024, max_
     return out
 
 
-def _kept_pieces(seg, local, rows_of, apart):
-    """Pieces ``(start, end, local behaviour)`` of clip ``seg`` after testing each local cut."""
-    ls = [(seg.start + s.start, seg.start + s.end, s.behavior) for s in local.segments]
-    kept = [list(ls[0])]
-    for s, e, b in ls[1:]:
-        if b != kept[-1][2] and apart(rows_of(kept[-1][0], kept[-1][1]), rows_of(s, e)):
-            kept.append([s, e, b])
-        else:  # rejected, or the same local behaviour as the (grown) piece before
+def _best_split(labels, margin):
+    """Index ``t`` (``margin <= t <= n - margin``) where the letter shares of ``labels[:t]``
+    and ``labels[t:]`` differ most (total variation distance), or None when none fits."""
+    n = labels.size
+    if n < 2 * margin or margin < 1:
+        return None
+    counts = np.zeros((n + 1, int(labels.max()) + 1))
+    np.add.at(counts, (np.arange(1, n + 1), labels), 1.0)
+    counts = np.cumsum(counts, axis=0)
+    t = np.arange(margin, n - margin + 1)
+    left = counts[t] / t[:, None]
+    right = (counts[n] - counts[t]) / (n - t)[:, None]
+    return int(t[int(np.argmax(np.abs(left - right).sum(axis=1)))])
+
+
+def _kept_pieces(seg, local, rows_of, apart, min_piece_frames):
+    """Pieces ``(start, end, local behaviour)`` of clip ``seg`` after placing and testing each local cut."""
+    ls = [[seg.start + s.start, seg.start + s.end, s.behavior] for s in local.segments]
+    labels = np.asarray(local.labels)
+    kept = [ls[0]]
+    for k, (s, e, b) in enumerate(ls[1:], start=1):
+        if b == kept[-1][2]:  # the same local behaviour as the (grown) piece before
+            kept[-1][1] = e
+            continue
+        # place the cut where the local letters on its two sides differ most, between the
+        # piece before and the next local piece
+        lo, hi = kept[-1][0], e
+        margin = min(min_piece_frames, (hi - lo + 1) // 2)
+        t = _best_split(labels[lo - seg.start:hi - seg.start + 1], margin)
+        c = s if t is None else lo + t
+        if apart(rows_of(lo, c - 1), rows_of(c, e)):
+            kept[-1][1] = c - 1
+            kept.append([c, e, b])
+        else:
             kept[-1][1] = e
     return [tuple(p) for p in kept]
 
@@ -112,7 +145,7 @@ def _rows_of(step, n_rows):
 
 
 def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_clip_frames, read_local,
-                     block=1024):
+                     min_piece_frames=1, block=1024):
     """Segments and behaviours after the second look (see the module docstring).
 
     Parameters
@@ -131,7 +164,11 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         Clips shorter than this (source frames) are not read again.
     read_local : callable
         ``read_local(start, end)`` reads frames ``start..end`` on their own (an object with
-        ``segments``); it may raise MotionError (e.g. a pose that never changes).
+        ``segments`` and per-frame ``labels``); it may raise MotionError (e.g. a pose that
+        never changes).
+    min_piece_frames : int
+        A cut is placed at least this far (source frames) from the ends of the pieces it
+        separates, where they are long enough.
 
     Returns
     -------
@@ -152,7 +189,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
                 local = read_local(seg.start, seg.end)
             except MotionError:
                 local = None
-        kept = _kept_pieces(seg, local, rows_of, apart) if local is not None and len(local.segments) > 1 else []
+        kept = (_kept_pieces(seg, local, rows_of, apart, min_piece_frames)
+                if local is not None and len(local.segments) > 1 else [])
         if len(kept) < 2:
             pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
             continue

@@ -97,18 +97,31 @@ def test_neighbouring_clips_are_never_joined():
     assert ids[0] != ids[1] and ids[3] in (ids[0], ids[1])
 
 
-def test_a_rejected_cut_never_leaves_two_neighbours_of_one_local_behaviour():
+def test_local_cuts_are_placed_where_the_letters_change_and_rejected_ones_join():
     from types import SimpleNamespace
 
     from bs_segment.second_look import _kept_pieces
 
     clip = Segment(1000, 1299, 0, "AB", None)
-    local = SimpleNamespace(segments=[Segment(0, 99, 0, "C", None), Segment(100, 199, 1, "D", None),
-                                      Segment(200, 299, 0, "C", None)])
+    # the local units end at 120 and 200, but the local letters change at 100 and 210
+    labels = np.array([0] * 100 + [1] * 110 + [2] * 90)
+    local = SimpleNamespace(labels=labels, segments=[Segment(0, 119, 0, "A", None), Segment(120, 199, 1, "B", None),
+                                                     Segment(200, 299, 0, "A", None)])
     rows = lambda s, e: range(s, e + 1)  # noqa: E731
-    every = _kept_pieces(clip, local, rows, lambda a, b: True)
-    assert every == [(1000, 1099, 0), (1100, 1199, 1), (1200, 1299, 0)]
-    # the first cut is rejected: C+D is one piece of local behaviour 0, and the last C joins it
-    seen = []
-    first_rejected = _kept_pieces(clip, local, rows, lambda a, b: seen.append(1) or len(seen) > 1)
-    assert first_rejected == [(1000, 1299, 0)]
+    every = _kept_pieces(clip, local, rows, lambda a, b: True, 50)
+    assert every == [(1000, 1099, 0), (1100, 1209, 1), (1210, 1299, 0)]
+    # the first cut is rejected: its two pieces are one piece of local behaviour 0, and the
+    # last piece (local behaviour 0 again) joins it without a test
+    tests = []
+    first_rejected = _kept_pieces(clip, local, rows, lambda a, b: tests.append(1) and False, 50)
+    assert first_rejected == [(1000, 1299, 0)] and len(tests) == 1
+
+
+def test_a_clip_whose_local_string_falls_apart_is_still_cut_where_the_behaviour_changes():
+    # clusters of at least 25 s: the whole take is one clip; read on its own, behaviour 0
+    # of this take spells a dozen letters per cycle (no key word), so the local units end
+    # anywhere; the cuts are placed by where the local letters change instead
+    motion, truth = bs.make_synthetic_take(seed=2)
+    r = bs.segment(motion, min_cluster_seconds=25.0)
+    assert score(r, truth) == (3, 3), (r.cuts, truth.cuts)
+    assert max(abs(c - t) for c, t in zip(r.cuts, truth.cuts)) <= 0.1 * motion.fps
