@@ -148,7 +148,7 @@ def _print_summary(rep):
     print(f"behavior string: {bs if len(bs) <= 300 else bs[:300] + '...'}")
     for k in rep["key_words"]:
         cyc = f"{k['cycle_frames']:.1f} frames ({k['cycle_seconds']:.2f} s)" if k["cycle_frames"] else "-"
-        print(f"key word {k['word']}: seen {k['count']} times, cycle {cyc}")
+        print(f"key word {k['word']}: seen {k['count']} times, mean window {cyc}")
     print(f"cuts: {', '.join(map(str, rep['cuts'])) or 'none'}")
     for s in rep["segments"]:
         cyc = f", cycle {s['cycle_frames']:.1f} frames" if s["cycle_frames"] else ""

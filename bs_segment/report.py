@@ -23,6 +23,11 @@ Fields (all always present)::
     behaviors       [{"id", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
     timing_s        {"read"?, "features", "clustering" (with the string analysis), "second_look", ...}
 
+A key word's ``cycle_frames`` is always the paper's: the mean length of its matched
+windows. A segment's or behaviour's ``cycle_frames`` follows ``params.cycle_rule``: the
+same windows (``"windows"``, the paper) or the lag at which the clip's poses come back
+(``"self_similarity"``, the default; null when the clip has no cycle).
+
 Additions to this schema add fields; a change of meaning bumps the version.
 """
 

@@ -70,7 +70,7 @@ class _BehaviorPanel:
             col = layout.column(align=True)
             for kw in summary["key_words"]:
                 cyc = kw.get("cycle_frames")
-                cyc_txt = f"{cyc:.1f} fr / {_fmt_seconds(kw.get('cycle_seconds'))}" if cyc else "no cycle"
+                cyc_txt = f"window {cyc:.1f} fr / {_fmt_seconds(kw.get('cycle_seconds'))}" if cyc else "no window"
                 col.label(text=f"{kw['word']}  x{kw['count']}  {cyc_txt}")
         layout.label(text="Behaviours")
         col = layout.column(align=True)
