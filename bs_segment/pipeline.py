@@ -125,7 +125,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
             Xa, va, step, top, min_clip_frames=min_clip,
             min_piece_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
-                                                 min_cluster_seconds=local_min_cluster_seconds(p)), **look)
+                                                 min_cluster_seconds=local_min_cluster_seconds(p)),
+            progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
     if p["join_clips"]:
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
     if p["cycle_rule"] == "self_similarity":

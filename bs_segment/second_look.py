@@ -145,7 +145,7 @@ def _rows_of(step, n_rows):
 
 
 def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_clip_frames, read_local,
-                     min_piece_frames=1, block=1024):
+                     min_piece_frames=1, block=1024, progress=None):
     """Segments and behaviours after the second look (see the module docstring).
 
     Parameters
@@ -169,6 +169,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
     min_piece_frames : int
         A cut is placed at least this far (source frames) from the ends of the pieces it
         separates, where they are long enough.
+    progress : callable, optional
+        ``progress(fraction, message)`` after each clip.
 
     Returns
     -------
@@ -183,6 +185,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
     pieces = []  # (start, end, behaviour key, clip index)
     split = set()
     for ci, seg in enumerate(reading.segments):
+        if progress:
+            progress(ci / len(reading.segments), "second look")
         local = None
         if seg.length >= min_clip_frames:
             try:

@@ -111,3 +111,13 @@ def test_expmap_is_invariant_to_a_constant_rest_frame_change():
     d1 = np.linalg.norm(X[:50, None] - X[None, 50:100], axis=-1)
     d2 = np.linalg.norm(Y[:50, None] - Y[None, 50:100], axis=-1)
     np.testing.assert_allclose(d1, d2, atol=1e-9)
+
+
+def test_progress_rises_to_one_through_every_stage():
+    motion, _ = bs.make_synthetic_take(seed=0)
+    seen = []
+    bs.segment(motion, progress=lambda f, m: seen.append((f, m)))
+    fractions = [f for f, _ in seen]
+    assert fractions == sorted(fractions) and 0.0 <= fractions[0] and fractions[-1] == 1.0
+    messages = {m for _, m in seen}
+    assert {"density", "nearest denser point", "second look", "done"} <= messages
