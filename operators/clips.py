@@ -177,8 +177,10 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         else:
             self.report({'ERROR'}, "No behaviour of this segmentation has a cycle length")
             return {'CANCELLED'}
-        length = max(2, int(round(beh["cycle_frames"])))
         start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
+        # that clip's own cycle where the segmentation measured one, else the behaviour's
+        own = next((s.get("cycle_frames") for s in summary.get("segments", []) if s["start"] == start), None)
+        length = max(2, int(round(own or beh["cycle_frames"])))
         if end - start < length:
             self.report({'ERROR'}, f"The clips of behaviour {beh['letter']} are shorter than one cycle ({length} frames)")
             return {'CANCELLED'}

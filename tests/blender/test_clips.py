@@ -64,11 +64,14 @@ def test_extract_cycle_is_a_closed_cyclic_action(segmented):
     beh = next(b for b in summary["behaviors"] if b["cycle_frames"])
     assert bpy.ops.bsseg.extract_cycle(behavior=beh["letter"]) == {'FINISHED'}
     (act, tag), = _tagged(bpy, "cycle")
-    length = int(round(beh["cycle_frames"]))
+    start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
+    # the cycle of the longest clip itself (the behaviour's is a mean over its clips)
+    own = next(s["cycle_frames"] for s in summary["segments"] if s["start"] == start)
+    assert own is not None
+    length = int(round(own))
     assert act.use_cyclic and act.use_frame_range
     assert (act.frame_start, act.frame_end) == (1, 1 + length)
     assert tag["end"] - tag["start"] == length
-    start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
     assert start <= tag["start"] and tag["end"] <= end
     for fc in su._fcurves(act, _slot(act)):
         assert [m.type for m in fc.modifiers] == ['CYCLES']
