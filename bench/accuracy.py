@@ -154,9 +154,10 @@ def cmu_cut_frame(cut: int, motion) -> int:
 
 #: harder generated takes, each a failure seen in development: a held pose between cycles,
 #: a fast squat between swings, short 6-8 s clips at 30 fps, long 15-25 s clips whose joints
-#: drift slowly by 3 degrees (a second look without its apartness test cuts inside them)
+#: drift slowly by 3 degrees (a second look without its apartness test cuts inside them),
+#: a 4.5 s behaviour stepping between held poses after two cyclic ones
 HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "short-2", "short-3",
-               "drift-0", "drift-1")
+               "drift-0", "drift-1", "steps-0", "steps-1", "steps-2")
 
 
 def load_hard_trial(name: str) -> Trial:
@@ -167,6 +168,9 @@ def load_hard_trial(name: str) -> Trial:
     elif kind == "squat":
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
+    elif kind == "steps":
+        motion, truth = bs.synthetic.make_pose_steps_take(seed=int(seed))
+        note = f"make_pose_steps_take(seed={seed})"
     elif kind == "drift":
         motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(15.0, 25.0), drift_deg=3.0)
         note = f"make_synthetic_take(seed={seed}, clip_seconds=(15, 25), drift_deg=3)"
@@ -520,7 +524,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, cmu, synthetic, hard "
+                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, cmu, synthetic, hard "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")

@@ -120,7 +120,7 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=30.0, center_rule="delta",
     min_delta=1.0,
-    min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=2.0, min_segment_seconds=3.0,
+    min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=3.0, min_segment_seconds=3.0,
     split_clips=True, join_clips=True, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall of cuts on
@@ -128,8 +128,9 @@ PRESETS["default"] = dict(
 #: it, the share of true cuts found on three families of generated takes: seeded cyclic takes
 #: (``bs_segment.synthetic``), the same with a held, swaying pose between two behaviours, and
 #: the walk / wave / squat rigs of ``tests/binary``, and short 30 fps takes (6-8 s clips). The
-#: default scores CMU 0.73/0.80 (ARI 0.81) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
-#: and 12/12 each on 15-25 s clips, plain and drifting) with no false one. A string-analysis
+#: default scores CMU 0.80/0.80 (ARI 0.86) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
+#: and 12/12 each on 15-25 s clips, plain and drifting) with no false one, and 141 of 144 on
+#: takes with a short behaviour of held poses (``synthetic.make_pose_steps_take``). A string-analysis
 #: setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8 cuts around
 #: held poses and 2 of 8 on the squat rigs: not kept.
 DEFAULT_CHANGES = {
@@ -149,9 +150,13 @@ DEFAULT_CHANGES = {
     "min_cluster_seconds": "3 s: a centre whose cluster holds less than 3 s of frames is a point the motion only "
                            "passes through (fast squats split into a dozen one-frame letters); without it the "
                            "squat rigs lose most cuts (8/8 -> 2/7 cuts found/reported)",
-    "analysis": "units (units.py): cuts at both ends of every behaviour, lone letters from 2 s (5 s: CMU 5/7), "
-                "clips of 3 s at least (none: 99 cuts reported for 48 on the generated takes); the paper's "
-                "end-only cut rule misses every behaviour that is one long letter and over-cuts the rest",
+    "analysis": "units (units.py): cuts at both ends of every behaviour, clips of 3 s at least (none: 99 cuts "
+                "reported for 48 on the generated takes); the paper's end-only cut rule misses every behaviour "
+                "that is one long letter and over-cuts the rest",
+    "lone_letter_seconds": "3 s, the shortest clip: a lone letter that long is a behaviour. 2 s gives CMU 8 of 11 "
+                           "(a 3 s pause inside 86_09's look-around is cut), 5 s (the paper's) 8 of 10 but loses "
+                           "cuts around short behaviours (held-pose steps: 139 vs 141 of 144); 3 and 4 s: 8 of 10 "
+                           "and 141",
     "split_clips": "on (second_look.py): clips of 6 s or more are read again on their own and split where the "
                    "pieces are 3 d_c apart; CMU 0.70/0.70 -> 0.73/0.80 (86_01 kick -> punch found), no "
                    "generated take changes (8 local cuts inside drifting behaviours rejected)",

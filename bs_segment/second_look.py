@@ -20,10 +20,13 @@ differ most (the total variation distance between the two sides' letter shares, 
 ``min_segment_seconds`` from either end) and kept only when the pieces it separates are
 apart; a rejected cut joins its right piece to the piece on its left. (The local string
 can spell one behaviour with more letters than a key word holds; its units then end
-anywhere, but its letters still change where the behaviour does.) Pieces keep the
-clip's word (the take's string spells them alike: that is why they shared a clip); the
-piece holding the clip's first local behaviour keeps the clip's behaviour id, every
-other local behaviour becomes a behaviour of its own.
+anywhere, but its letters still change where the behaviour does.) A piece's word is the
+take's word for its frames by the paper's segment rule (the key word whose stretches
+cover at least half of it, else its most frequent letter). Each local behaviour of a
+split clip becomes a behaviour of its own; which of them is the clip's behaviour, or any
+other behaviour of the take, is left to the join below (it compares poses; the order of
+the pieces says nothing: on a generated take the piece that had the clip's word was a
+short behaviour its string spelled with one of that word's letters).
 
 **Join** (``join_clips``). The same behaviour can come out under two words (on CMU 86_01
 the third walk is spelled by one letter, the first two by a two-letter word). Two
@@ -51,6 +54,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .behavior_string import LETTERS
 from .cuts import Behavior, Segment
 from .density_peaks import nearest_distances
 from .errors import MotionError
@@ -131,6 +135,22 @@ def _windows(stretches, word, start, end):
             for L, t in zip(st.windows, st.window_starts) if start <= t <= end]
 
 
+def _piece_word(reading, start, end):
+    """The take's word for frames ``start..end``: the key word whose stretches cover at least
+    half of them (the most, if several), else the most frequent letter (the paper's rule
+    for a segment, ``cuts.segments_from_cuts``)."""
+    cover = {}
+    for st in reading.stretches:
+        overlap = min(st.end, end) - max(st.start, start) + 1
+        if overlap > 0:
+            cover[st.word] = cover.get(st.word, 0) + overlap
+    if cover:
+        word = max(cover, key=lambda w: (cover[w], -len(w)))
+        if 2 * cover[word] >= end - start + 1:
+            return word
+    return LETTERS[int(np.bincount(np.asarray(reading.labels[start:end + 1])).argmax())]
+
+
 def _mean(values):
     return float(np.mean(values)) if values else None
 
@@ -183,7 +203,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         return clips_apart(Xa, va, ra, rb, alpha=alpha, beta=beta, block=block) >= min_apart * d_c
 
     pieces = []  # (start, end, behaviour key, clip index)
-    split = set()
+    split = set()  # behaviours with a split clip
+    split_clips = set()
     for ci, seg in enumerate(reading.segments):
         if progress:
             progress(ci / len(reading.segments), "second look")
@@ -199,9 +220,9 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
             pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
             continue
         split.add(seg.behavior)
-        first = kept[0][2]
+        split_clips.add(ci)
         for s, e, b in kept:
-            pieces.append((s, e, ("take", seg.behavior) if b == first else ("clip", ci, b), ci))
+            pieces.append((s, e, ("clip", ci, b), ci))
     if not split:
         return reading.segments, reading.behaviors
     ids = {}
@@ -210,9 +231,11 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
     segments = []
     for s, e, key, ci in pieces:
         seg = reading.segments[ci]
-        cycle = seg.cycle_frames if key[0] == "take" and key[1] not in split else \
-            _mean(_windows(reading.stretches, seg.word, s, e))
-        segments.append(Segment(int(s), int(e), ids[key], seg.word, cycle))
+        if ci in split_clips:
+            word = _piece_word(reading, s, e)
+            segments.append(Segment(int(s), int(e), ids[key], word, _mean(_windows(reading.stretches, word, s, e))))
+        else:
+            segments.append(replace(seg, behavior=ids[key]))
     old = {b.id: b for b in reading.behaviors}
     behaviors = []
     for key, bid in ids.items():

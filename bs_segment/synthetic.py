@@ -19,6 +19,7 @@ import numpy as np
 from .motion import Joint, Motion
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
+           "make_pose_steps_take",
            "cmu_like_motion"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
@@ -201,4 +202,43 @@ def make_squat_take(*, fps=30.0, window_s=0.5):
     labels[a:b] = 1
     truth = SyntheticTruth(cuts=[a, b], windows=[(a - win, a + win), (b - win, b + win)], behaviors=[0, 1, 0],
                            names=["swing", "squat"], periods=[1.037 * fps, 2.0 * fps], labels=labels)
+    return motion, truth
+
+
+def make_pose_steps_take(*, seed=0, spread_deg=10.0, steps_seconds=4.5, fps=120.0, noise_deg=0.3, window_s=0.5):
+    """Two cyclic behaviours (10 s each), a short behaviour that steps between three held
+    poses near the second one's mean pose (0.5 s per pose: held, then a smoothstep to the
+    next), and the first behaviour again (10 s).
+
+    The short behaviour is shorter than two 3 s clips and each of its poses holds well
+    under 3 s, so a reading that needs 3 s clusters or long lone letters loses it.
+    ``spread_deg`` is the spread of its poses around the second behaviour's mean pose.
+    """
+    rng = np.random.default_rng(seed)
+    n_ch = 56
+    lengths = [int(round(10 * fps)), int(round(10 * fps)), int(round(steps_seconds * fps)), int(round(10 * fps))]
+    n = int(sum(lengths))
+    t = np.arange(n) / fps
+    means, amps, phases = rng.normal(0, 30, (2, n_ch)), rng.normal(0, 10, (2, n_ch)), rng.uniform(0, 2 * np.pi, (2, n_ch))
+    periods_s = (1.3, 1.1)
+    cyc = [means[b] + amps[b] * np.sin(2 * np.pi * t[:, None] / periods_s[b] + phases[b]) for b in (0, 1)]
+    poses = means[1] + rng.normal(0, spread_deg, (3, n_ch))
+    step = (t / 0.5) % 3
+    k = np.floor(step).astype(int)
+    f = np.clip((step - k - 0.5) / 0.5, 0.0, 1.0)
+    f = f * f * (3 - 2 * f)
+    steps = poses[k] * (1 - f)[:, None] + poses[(k + 1) % 3] * f[:, None]
+    bounds = np.concatenate([[0], np.cumsum(lengths)])
+    joints = np.empty((n, n_ch))
+    for clip, src in enumerate((cyc[0], cyc[1], steps, cyc[0])):
+        joints[bounds[clip]:bounds[clip + 1]] = src[bounds[clip]:bounds[clip + 1]]
+    joints += rng.normal(0.0, noise_deg, joints.shape)
+    values = np.hstack([np.zeros((n, 6)), joints])
+    motion = cmu_like_motion(values, fps, frame_start=1, source=f"pose-steps-seed{seed}")
+    cuts = [int(c) for c in bounds[1:-1]]
+    win = int(round(window_s * fps))
+    labels = np.repeat(np.array([0, 1, 2, 0]), lengths)
+    truth = SyntheticTruth(cuts=cuts, windows=[(c - win, c + win) for c in cuts], behaviors=[0, 1, 2, 0],
+                           names=["behaviour A", "behaviour B", "pose steps"],
+                           periods=[periods_s[0] * fps, periods_s[1] * fps, 1.5 * fps], labels=labels)
     return motion, truth

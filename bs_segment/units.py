@@ -14,7 +14,11 @@ string is read as a sequence of *units*:
 3. the remaining runs are noise and join the unit that follows them (the last ones join
    the unit before), as the paper's end-only cuts imply;
 4. neighbouring units of the same behaviour (same word or letter) merge; a clip shorter
-   than ``min_segment_seconds`` joins its longer neighbour.
+   than ``min_segment_seconds`` joins the neighbour that shares more of its letters (one
+   behaviour spelled by two overlapping words, e.g. the last partial cycle of an ACD
+   behaviour read as AB), else the longer one. Measured on generated takes with a short
+   behaviour of held poses (``synthetic.make_pose_steps_take``, 48 takes of 3 cuts):
+   141 of 144 cuts found, 131 when the longer neighbour always took it; CMU unchanged.
 
 Measured and left out (CMU 86_01 + 86_09 micro P/R, see ``presets.DEFAULT_CHANGES``):
 moving each cut to the best two-group split of the poses near it (least squares and a
@@ -89,7 +93,9 @@ def unit_segments(runs, words, *, lone_frames, min_segment_frames):
         elif k == len(pieces) - 1:
             j = k - 1
         else:
-            j = k - 1 if lengths[k - 1] >= lengths[k + 1] else k + 1
+            # the neighbour sharing more letters with it, else the longer one
+            share = [len(pieces[i][2] & pieces[k][2]) for i in (k - 1, k + 1)]
+            j = k - 1 if (share[0], lengths[k - 1]) >= (share[1], lengths[k + 1]) else k + 1
         lo, hi = min(j, k), max(j, k)
         pieces[lo] = [pieces[lo][0], pieces[hi][1], pieces[j][2], pieces[j][3]]
         del pieces[hi]

@@ -89,3 +89,25 @@ def test_default_cuts_around_a_held_pose():
         r = bs.segment(motion)
         pr = precision_recall(r.cuts, truth.windows)
         assert (pr.tp, pr.n_reported) == (2, 2), (seed, r.cuts, truth.cuts)
+
+
+def test_a_short_piece_joins_the_neighbour_that_shares_its_letters():
+    # one behaviour spelled by two overlapping words (AB and ACD); its last, partial
+    # cycle is a short AB piece. It shares A with the ACD clip before it and nothing with
+    # the (longer) EF clip after it, so it stays with the behaviour it belongs to.
+    text = "A1B30A30C49D29" + "A18B30A29C50D30" * 6 + "A17B30A30C47" + "E41F72" + "E60F72" * 8
+    cuts, segs = units(text, lone=360, min_seg=360)
+    partial = 1 + 30 + 30 + 49 + 29 + 6 * 157  # first frame of the partial cycle
+    assert [s.word for s in segs] == ["ACD", "EF"]
+    assert cuts[0] > partial + 17 + 30 + 30 - 1  # A17 B30 A30 stay; only the stray C47 runs on
+
+
+def test_default_cuts_a_short_behaviour_of_held_poses():
+    # 3.5-4.5 s of steps between three held poses after two cyclic behaviours: shorter
+    # than two clips, and each pose holds far less than a cluster must
+    for seed in range(6):
+        motion, truth = bs.synthetic.make_pose_steps_take(seed=seed)
+        r = bs.segment(motion)
+        pr = precision_recall(r.cuts, truth.windows)
+        assert (pr.tp, pr.n_reported) == (3, 3), (seed, r.cuts, truth.cuts)
+        assert [s.behavior for s in r.segments] == [0, 1, 2, 0]
