@@ -158,10 +158,11 @@ DEFAULT_CHANGES = {
                            "cuts around short behaviours (held-pose steps: 139 vs 141 of 144); 3 and 4 s: 8 of 10 "
                            "and 141",
     "split_clips": "on (second_look.py): clips of 6 s or more are read again on their own and split where the "
-                   "pieces are 3 d_c apart; CMU 0.70/0.70 -> 0.73/0.80 (86_01 kick -> punch found), no "
-                   "generated take changes (8 local cuts inside drifting behaviours rejected)",
+                   "pieces are 3 d_c apart; without it CMU 0.78/0.70 (7 of 9), with it 0.80/0.80 (86_01 kick -> punch "
+                   "found); takes whose clusters are forced to merge behaviours 4 -> 36 of 36; no other generated "
+                   "take changes (8 local cuts inside drifting behaviours rejected)",
     "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
-                  "are one; CMU ARI 0.71 -> 0.81 (the three walks of 86_01 get one id), generated takes unchanged",
+                  "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
                   "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
                   "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",
