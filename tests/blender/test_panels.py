@@ -56,6 +56,6 @@ def test_results_panel_shows_string_words_cycles_and_clusters(fresh, ext):
     assert "".join(labels[first:last]) == summary["behavior_string"]
     assert f"Clusters: {summary['n_clusters']}   Cuts: {len(summary['cuts'])}" in labels
     for kw in summary["key_words"]:
-        assert any(l.startswith(f"{kw['word']}  x{kw['count']}  {kw['cycle_frames']:.1f} fr / ") for l in labels)
+        assert any(l.startswith(f"{kw['word']}  x{kw['count']}  window {kw['cycle_frames']:.1f} fr / ") for l in labels)
     for beh in summary["behaviors"]:
         assert any(l.startswith(f"{beh['letter']}: {beh['word']}") for l in labels)
