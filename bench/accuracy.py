@@ -155,9 +155,10 @@ def cmu_cut_frame(cut: int, motion) -> int:
 #: harder generated takes, each a failure seen in development: a held pose between cycles,
 #: a fast squat between swings, short 6-8 s clips at 30 fps, long 15-25 s clips whose joints
 #: drift slowly by 3 degrees (a second look without its apartness test cuts inside them),
-#: a 4.5 s behaviour stepping between held poses after two cyclic ones
+#: a 4.5 s behaviour stepping between held poses after two cyclic ones, an exercise routine
+#: whose rests hold a pose of the first exercise
 HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "short-2", "short-3",
-               "drift-0", "drift-1", "steps-0", "steps-1", "steps-2")
+               "drift-0", "drift-1", "steps-0", "steps-1", "steps-2", "routine-0", "routine-1", "routine-2")
 
 
 def load_hard_trial(name: str) -> Trial:
@@ -168,6 +169,9 @@ def load_hard_trial(name: str) -> Trial:
     elif kind == "squat":
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
+    elif kind == "routine":
+        motion, truth = bs.synthetic.make_routine_take(seed=int(seed))
+        note = f"make_routine_take(seed={seed})"
     elif kind == "steps":
         motion, truth = bs.synthetic.make_pose_steps_take(seed=int(seed))
         note = f"make_pose_steps_take(seed={seed})"
@@ -524,7 +528,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, cmu, synthetic, hard "
+                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, cmu, synthetic, hard "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")

@@ -14,7 +14,12 @@ at least twice the shortest clip (``2 * min_segment_seconds``) is read again on 
 density peaks on the clip's frames alone, with ``d_c`` from the clip's own distances
 (finer than the take's) and clusters down to a third of ``min_segment_seconds`` (a
 behaviour as short as the shortest clip, spelled by a key word of up to 3 letters, the
-paper's longest, holds that much per letter), then the same string analysis. Each cut of
+paper's longest, holds that much per letter), then the same string analysis, except that
+a letter held for ``lone_letter_seconds`` is a unit of its own even where a key word's
+window passes through it: inside one clip a letter held that long is a pause, not a
+phase of a cycle (exercise sets with rests whose pose is one of the exercise's: 27 -> 30
+of 36 cuts on generated takes, no false one; at the take's scale the same rule costs
+86_01's kick, one 7 s letter inside the kick-and-punch alternation). Each cut of
 that local reading, left to right, is placed where the local letters on its two sides
 differ most (the total variation distance between the two sides' letter shares, at least
 ``min_segment_seconds`` from either end) and kept only when the pieces it separates are

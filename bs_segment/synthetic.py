@@ -19,7 +19,7 @@ import numpy as np
 from .motion import Joint, Motion
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
-           "make_pose_steps_take",
+           "make_pose_steps_take", "make_routine_take",
            "cmu_like_motion"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
@@ -242,3 +242,25 @@ def make_pose_steps_take(*, seed=0, spread_deg=10.0, steps_seconds=4.5, fps=120.
                            names=["behaviour A", "behaviour B", "pose steps"],
                            periods=[periods_s[0] * fps, periods_s[1] * fps, 1.5 * fps], labels=labels)
     return motion, truth
+
+
+def make_routine_take(*, seed=0, rest_jitter_deg=0.5, window_s=0.5):
+    """An exercise routine: sets of three exercises with rests between them,
+    ``A, rest, B, rest, A, rest, C`` (6-10 s each), where the rest is held at the pose
+    the first exercise ends in (Gaussian jitter only).
+
+    The rest pose is one of exercise A's own poses, so the take's clusters can give the
+    rest and A one shared letter, and A's key word then runs through the rests.
+    """
+    sequence = [0, 1, 2, 1, 0, 1, 3]
+    motion, truth = make_synthetic_take(seed=seed, sequence=sequence, clip_seconds=(6.0, 10.0), window_s=window_s)
+    v = motion.values.copy()
+    rest = v[truth.cuts[0], 6:].copy()
+    bounds = [0] + list(truth.cuts) + [motion.n_frames]
+    rng = np.random.default_rng([seed, 2])
+    for k, beh in enumerate(sequence):
+        if beh == 1:
+            v[bounds[k]:bounds[k + 1], 6:] = rest + rng.normal(0.0, rest_jitter_deg, (bounds[k + 1] - bounds[k], 56))
+    truth.names[1] = "rest"
+    truth.periods[1] = None
+    return cmu_like_motion(v, motion.fps, motion.frame_start, f"routine-seed{seed}"), truth
