@@ -125,7 +125,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
             Xa, va, step, top, min_clip_frames=min_clip,
             min_piece_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
-                                                 min_cluster_seconds=local_min_cluster_seconds(p), held_first=True),
+                                                 min_cluster_seconds=local_min_cluster_seconds(p), held_first=True,
+                                                 d_c=LOCAL_CUTOFF_SHARE * res.d_c),
             progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
     if p["join_clips"]:
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
@@ -165,8 +166,13 @@ def local_min_cluster_seconds(p):
     return p["min_segment_seconds"] / 3.0
 
 
-def _read_motion(X, fps, step, p, *, min_cluster_seconds, held_first=False, progress=None):
-    """Density peaks on ``X[::step]``, then the Behavior String, key words and segments."""
+#: The second look reads a clip with this share of the take's ``d_c`` (see ``second_look.py``).
+LOCAL_CUTOFF_SHARE = 0.5
+
+
+def _read_motion(X, fps, step, p, *, min_cluster_seconds, held_first=False, d_c=None, progress=None):
+    """Density peaks on ``X[::step]`` (``d_c`` given, or by the preset's rule), then the
+    Behavior String, key words and segments."""
     n = X.shape[0]
     Xa = X[::step]
     v = speed(Xa)
@@ -175,7 +181,7 @@ def _read_motion(X, fps, step, p, *, min_cluster_seconds, held_first=False, prog
     dp = DensityPeaks(alpha=p["alpha"], beta=p["beta"], neighbor_share=share,
                       theta=p["theta"], max_centers=p["max_centers"], block=p["block"],
                       center_rule=p["center_rule"], min_delta=p["min_delta"], min_density=p["min_density"],
-                      min_cluster_size=max(1, int(round(min_cluster_seconds * afps))))
+                      min_cluster_size=max(1, int(round(min_cluster_seconds * afps))), d_c=d_c)
     res = dp.fit(Xa, v, progress=progress)
     la, old_of_new = letters_by_first_use(res.labels)
     centers = _centers_in_letter_order(res, old_of_new)

@@ -159,8 +159,9 @@ DEFAULT_CHANGES = {
                            "and 141",
     "split_clips": "on (second_look.py): clips of 6 s or more are read again on their own and split where the "
                    "pieces are 3 d_c apart; without it CMU 0.78/0.70 (7 of 9), with it 0.80/0.80 (86_01 kick -> punch "
-                   "found); takes whose clusters are forced to merge behaviours 4 -> 36 of 36; no other generated "
-                   "take changes (8 local cuts inside drifting behaviours rejected)",
+                   "found); takes whose clusters are forced to merge behaviours 4 -> 36 of 36; exercise routines "
+                   "whose rests hold an exercise pose (8 takes, 48 cuts) 29 of 31 reported -> 46 of 48; no other "
+                   "generated take changes (12 local cuts inside long, drifting behaviours rejected)",
     "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
                   "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "

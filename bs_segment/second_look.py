@@ -11,8 +11,8 @@ behaviours.
 behaviours that share poses at that scale end up in one clip: on CMU 86_01 a leg kick
 and the punches after it spell one alternation of the same two letters. So every clip
 at least twice the shortest clip (``2 * min_segment_seconds``) is read again on its own:
-density peaks on the clip's frames alone, with ``d_c`` from the clip's own distances
-(finer than the take's) and clusters down to a third of ``min_segment_seconds`` (a
+density peaks on the clip's frames alone, with half the take's ``d_c`` (a finer reach)
+and clusters down to a third of ``min_segment_seconds`` (a
 behaviour as short as the shortest clip, spelled by a key word of up to 3 letters, the
 paper's longest, holds that much per letter), then the same string analysis, except that
 a letter held for ``lone_letter_seconds`` is a unit of its own even where a key word's
@@ -39,10 +39,17 @@ behaviours none of whose clips are neighbours (a cut between neighbours was the
 analysis's call) become one when they are not apart, closest pair first (single
 linkage), never joining groups that have neighbouring clips.
 
+Half the take's ``d_c``, not the clip's own 1 % quantile: a clip that is mostly a held
+pose has that pose's jitter for its quantile, and its moving frames then chain into the
+pose's cluster (exercise routines whose rests hold an exercise pose, 8 seeded takes, 48
+cuts: 37 found of 40 reported with the clip's own quantile, 46 of 48 with any share from
+0.25 to 0.7; CMU 8 of 10 at 0.25 and 0.5, 8 of 11 at 0.35 and 0.7, the extra cut ending
+86_09's last walk with its pieces 3.1 ``d_c`` apart, just over the threshold).
+
 Measured (``bench/accuracy.py`` and development runs over seeded takes, every distance
 in the take's ``d_c``): CMU 86_01 kick vs punch pieces 3.9 (split, inside the window
 4015-4115); seeded takes with 15-25 s clips, plain or with a slow 3 degree drift of
-every joint: 8 local cuts inside one behaviour, all at most 1.05 (rejected; at 0.01 they
+every joint: 12 local cuts inside one behaviour, all at most 1.1 (rejected; at 0.01 they
 would be kept). Seeded takes (seeds 0-5) read with clusters that must hold 15 or 25 s, so
 that the take-level reading merges behaviours: 36 of 36 cuts with the second look, 4 of
 36 without (19 of 24 on seeds 0-3 before cuts were placed by the letter shares). CMU cut

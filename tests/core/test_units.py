@@ -1,6 +1,7 @@
 """The default preset's changes, each pinned on data with a known answer."""
 
 import numpy as np
+import pytest
 
 import bs_segment as bs
 from bs_segment.behavior_string import parse_behavior_string
@@ -125,11 +126,15 @@ def test_a_held_letter_inside_a_cycle_is_a_pause_when_held_first():
     assert held[0].behavior == held[2].behavior != held[1].behavior
 
 
-def test_default_cuts_an_exercise_routine_with_rests():
-    # sets of exercises with rests held at a pose of the first exercise (seed 3: every cut)
-    motion, truth = bs.synthetic.make_routine_take(seed=3)
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_default_cuts_an_exercise_routine_with_rests(seed):
+    # sets of exercises with rests held at a pose of the first exercise: the take's string
+    # spells the rests with one of the exercise's letters; the second look (half the take's
+    # d_c, a held letter is a pause) cuts them out again
+    motion, truth = bs.synthetic.make_routine_take(seed=seed)
     r = bs.segment(motion)
     pr = precision_recall(r.cuts, truth.windows)
     assert (pr.tp, pr.n_reported) == (6, 6), (r.cuts, truth.cuts)
     ids = [s.behavior for s in r.segments]
     assert ids[1] == ids[3] == ids[5] and ids[0] == ids[4] and len(set(ids)) == 4
+    assert precision_recall(bs.segment(motion, split_clips=False).cuts, truth.windows).tp < 6  # without it
