@@ -125,7 +125,7 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
             Xa, va, step, top, min_clip_frames=min_clip,
             min_piece_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
-                                                 min_cluster_seconds=local_min_cluster_seconds(p), held_first=True,
+                                                 min_cluster_seconds=local_min_cluster_seconds(p),
                                                  d_c=LOCAL_CUTOFF_SHARE * res.d_c),
             progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
     if p["join_clips"]:
@@ -170,7 +170,7 @@ def local_min_cluster_seconds(p):
 LOCAL_CUTOFF_SHARE = 0.5
 
 
-def _read_motion(X, fps, step, p, *, min_cluster_seconds, held_first=False, d_c=None, progress=None):
+def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=None):
     """Density peaks on ``X[::step]`` (``d_c`` given, or by the preset's rule), then the
     Behavior String, key words and segments."""
     n = X.shape[0]
@@ -196,7 +196,7 @@ def _read_motion(X, fps, step, p, *, min_cluster_seconds, held_first=False, d_c=
         segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
     else:
         segments, behaviors, stretches = unit_segments(runs, [w.word for w in words], lone_frames=lone_frames,
-                                                       min_segment_frames=max(min_seg, 1), held_first=held_first)
+                                                       min_segment_frames=max(min_seg, 1))
     return _Reading(res, centers, labels, runs, words, segments, behaviors, stretches)
 
 

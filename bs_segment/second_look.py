@@ -14,12 +14,7 @@ at least twice the shortest clip (``2 * min_segment_seconds``) is read again on 
 density peaks on the clip's frames alone, with half the take's ``d_c`` (a finer reach)
 and clusters down to a third of ``min_segment_seconds`` (a
 behaviour as short as the shortest clip, spelled by a key word of up to 3 letters, the
-paper's longest, holds that much per letter), then the same string analysis, except that
-a letter held for ``lone_letter_seconds`` is a unit of its own even where a key word's
-window passes through it: inside one clip a letter held that long is a pause, not a
-phase of a cycle (exercise sets with rests whose pose is one of the exercise's: 27 -> 30
-of 36 cuts on generated takes, no false one; at the take's scale the same rule costs
-86_01's kick, one 7 s letter inside the kick-and-punch alternation). Each cut of
+paper's longest, holds that much per letter), then the same string analysis. Each cut of
 that local reading, left to right, is placed where the local letters on its two sides
 differ most (the total variation distance between the two sides' letter shares, at least
 ``min_segment_seconds`` from either end) and kept only when the pieces it separates are
@@ -42,7 +37,7 @@ linkage), never joining groups that have neighbouring clips.
 Half the take's ``d_c``, not the clip's own 1 % quantile: a clip that is mostly a held
 pose has that pose's jitter for its quantile, and its moving frames then chain into the
 pose's cluster (exercise routines whose rests hold an exercise pose, 8 seeded takes, 48
-cuts: 37 found of 40 reported with the clip's own quantile, 46 of 48 with any share from
+cuts: 35 found of 37 reported with the clip's own quantile, 46 of 48 with any share from
 0.25 to 0.7; CMU 8 of 10 at 0.25 and 0.5, 8 of 11 at 0.35 and 0.7, the extra cut ending
 86_09's last walk with its pieces 3.1 ``d_c`` apart, just over the threshold).
 

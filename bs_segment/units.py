@@ -41,14 +41,10 @@ from .cuts import Behavior, Segment, find_stretches
 __all__ = ["unit_segments"]
 
 
-def _claim(runs, words, lone_frames, held_first=False):
+def _claim(runs, words, lone_frames):
     n_runs = len(runs)
     owner = [None] * n_runs
     stretches = [s for w in words for s in find_stretches(runs, w)]
-    if held_first:
-        for r, run in enumerate(runs):
-            if run.length >= lone_frames:
-                owner[r] = run.letter
     for st in sorted(stretches, key=lambda s: -(s.end - s.start)):
         for r in range(st.first_run, st.last_run + 1):
             if owner[r] is None:
@@ -77,14 +73,9 @@ def _claim(runs, words, lone_frames, held_first=False):
     return owner, stretches
 
 
-def unit_segments(runs, words, *, lone_frames, min_segment_frames, held_first=False):
-    """Segments and behaviours from units (see module docstring); returns (segments, behaviors, stretches).
-
-    ``held_first``: a run of at least ``lone_frames`` is a lone-letter unit even where a
-    key word's stretch passes through it (the second look's reading of one clip, see
-    ``second_look.py``).
-    """
-    owner, stretches = _claim(runs, words, lone_frames, held_first)
+def unit_segments(runs, words, *, lone_frames, min_segment_frames):
+    """Segments and behaviours from units (see module docstring); returns (segments, behaviors, stretches)."""
+    owner, stretches = _claim(runs, words, lone_frames)
     pieces = []  # [start, end, key]
     for run, key in zip(runs, owner):
         k = frozenset(key)

@@ -114,23 +114,11 @@ def test_default_cuts_a_short_behaviour_of_held_poses():
         assert [s.behavior for s in r.segments] == [0, 1, 2, 0]
 
 
-def test_a_held_letter_inside_a_cycle_is_a_pause_when_held_first():
-    # an ABC cycle, B held for 10 s (a rest at one of the cycle's own poses), the cycle again
-    text = "A50B50C50" * 6 + "B1200" + "C50A50B50" * 6
-    runs = parse_behavior_string(text)
-    words = [w.word for w in key_words([r.letter for r in runs])]
-    plain, _, _ = unit_segments(runs, words, lone_frames=360, min_segment_frames=360)
-    held, _, _ = unit_segments(runs, words, lone_frames=360, min_segment_frames=360, held_first=True)
-    assert len(plain) == 1  # the word's windows run through the rest
-    assert [(s.start, s.end, s.word) for s in held] == [(0, 899, "ABC"), (900, 2099, "B"), (2100, 2999, "ABC")]
-    assert held[0].behavior == held[2].behavior != held[1].behavior
-
-
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_default_cuts_an_exercise_routine_with_rests(seed):
     # sets of exercises with rests held at a pose of the first exercise: the take's string
     # spells the rests with one of the exercise's letters; the second look (half the take's
-    # d_c, a held letter is a pause) cuts them out again
+    # d_c) cuts them out again
     motion, truth = bs.synthetic.make_routine_take(seed=seed)
     r = bs.segment(motion)
     pr = precision_recall(r.cuts, truth.windows)
