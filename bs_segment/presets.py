@@ -138,8 +138,8 @@ DEFAULT_CHANGES = {
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
                 "on CMU raw Euler angles score the same",
     "analysis_fps": "at most 120 fps (CMU's rate; slower sources are analysed at their own rate): 30 fps is 16x "
-                    "cheaper (use it for hour-long takes) but finds 4 of 10 reported on CMU, misses 3 of 108 "
-                    "generated cuts and adds 3 (60 fps: CMU 7 of 12)",
+                    "cheaper (use it for hour-long takes) but finds 4 of 9 reported on CMU (an earlier default: "
+                    "4 of 10, 3 of 108 generated cuts missed and 3 added; 60 fps: CMU 7 of 12)",
     "beta": "0: the speed term of Eq. 2 lowered CMU P/R wherever it was tried (e.g. 0.80/0.80 -> 0.67/0.60)",
     "min_neighbors": "30: on short or low-rate takes 1 % of the points is a handful, too few for a density "
                      "estimate; the share is raised so a point has 30 neighbours on average (CMU at 120 fps is "
