@@ -53,6 +53,15 @@ CMU: the walks of 86_01 are 1.1-2.7 apart, 86_09's 2.3; clips of different behav
 that are not neighbours at least 3.5 (86_01 ARI 0.59 -> 0.80; the generated takes are
 unchanged). 3 sits between 2.7 and 3.5; it is read off these two takes, so it is the
 least general constant of the default.
+
+Measured and left out: placing the take-level cuts by letter shares too (CMU 8 -> 7
+correct: 86_01's kick -> punch moves out of its window); choosing every centre before the
+52-letter cap and demoting small clusters first (routine takes 46 -> 39 correct with 48
+reported, pose-steps takes 141 -> 137 of 144); merging neighbouring clips that are not
+apart (3 fewer false cuts on held poses with a slow sway, no other change); treating a
+letter held 3 s as a pause even where a key word's stretch runs through it (at the take's
+scale it costs 86_01's kick, one 7 s letter inside the kick-and-punch alternation; in the
+second look it changes nothing once the clip is read with half the take's ``d_c``).
 """
 
 from __future__ import annotations

@@ -29,7 +29,10 @@ gain on CMU at this setting, and misses on generated takes); moving a cut back t
 the density falls below a fraction of the ending clip's median density (a transition
 belongs to the behaviour it leads into): CMU 8 -> 9 correct of 11 between fractions 0.15
 and 0.3, 6 at 0.5, generated cuts move 0.08 s off the blend centres on average; our CMU
-cuts are as often early as late (6 and 4 of 10), so the one gain is not a bias it corrects.
+cuts are as often early as late (6 and 4 of 10), so the one gain is not a bias it corrects;
+giving a run of noise to the unit before it when its letters belong only to that unit's
+word (CMU 8 -> 7 correct: a 3 s clip of 86_09 falls under the shortest clip and joins the
+walk).
 """
 
 from __future__ import annotations
