@@ -56,8 +56,9 @@ least general constant of the default.
 
 Measured and left out: placing the take-level cuts by letter shares too (CMU 8 -> 7
 correct: 86_01's kick -> punch moves out of its window); choosing every centre before the
-52-letter cap and demoting small clusters first (routine takes 46 -> 39 correct with 48
-reported, pose-steps takes 141 -> 137 of 144); merging neighbouring clips that are not
+52-letter cap and demoting small clusters first (measured before the half-``d_c``
+reading: routine takes 39 correct of 48 reported against 37 of 40, pose-steps takes 141
+-> 137 of 144); merging neighbouring clips that are not
 apart (3 fewer false cuts on held poses with a slow sway, no other change); treating a
 letter held 3 s as a pause even where a key word's stretch runs through it (at the take's
 scale it costs 86_01's kick, one 7 s letter inside the kick-and-punch alternation; in the
