@@ -156,9 +156,10 @@ def cmu_cut_frame(cut: int, motion) -> int:
 #: a fast squat between swings, short 6-8 s clips at 30 fps, long 15-25 s clips whose joints
 #: drift slowly by 3 degrees (a second look without its apartness test cuts inside them),
 #: a 4.5 s behaviour stepping between held poses after two cyclic ones, an exercise routine
-#: whose rests hold a pose of the first exercise
+#: whose rests hold a pose of the first exercise, a held pose that sways slowly by 2 degrees
 HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "short-2", "short-3",
-               "drift-0", "drift-1", "steps-0", "steps-1", "steps-2", "routine-0", "routine-1", "routine-2")
+               "drift-0", "drift-1", "steps-0", "steps-1", "steps-2", "routine-0", "routine-1", "routine-2",
+               "sway-0", "sway-1", "sway-2")
 
 
 def load_hard_trial(name: str) -> Trial:
@@ -169,6 +170,9 @@ def load_hard_trial(name: str) -> Trial:
     elif kind == "squat":
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
+    elif kind == "sway":
+        motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed), sway_deg=2.0)
+        note = f"make_held_pose_take(seed={seed}, sway_deg=2)"
     elif kind == "routine":
         motion, truth = bs.synthetic.make_routine_take(seed=int(seed))
         note = f"make_routine_take(seed={seed})"
@@ -528,7 +532,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, cmu, synthetic, hard "
+                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, cmu, synthetic, hard "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")

@@ -161,16 +161,22 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
     return motion, truth
 
 
-def make_held_pose_take(*, seed=0, jitter_deg=0.3):
+def make_held_pose_take(*, seed=0, jitter_deg=0.3, sway_deg=0.0):
     """A cyclic behaviour, a held pose (Gaussian jitter only), the cycle again.
 
     The held clip is the densest part of the take by far, which is what defeats a
-    density-peaks reading whose cutoff or centre rule is dominated by it.
+    density-peaks reading whose cutoff or centre rule is dominated by it. ``sway_deg``
+    adds a slow sway to the held pose (a sine of period 3-6 s and random phase per
+    channel, from a generator of its own): someone standing, not a new behaviour.
     """
     motion, truth = make_synthetic_take(seed=seed, sequence=[0, 1, 0])
     v = motion.values.copy()
     a, b = truth.cuts
     v[a:b, 6:] = v[a, 6:] + np.random.default_rng(seed + 1).normal(0.0, jitter_deg, (b - a, 56))
+    if sway_deg:
+        srng = np.random.default_rng([seed, 3])
+        t = np.arange(b - a)[:, None] / motion.fps
+        v[a:b, 6:] += sway_deg * np.sin(2 * np.pi * t / srng.uniform(3.0, 6.0, 56) + srng.uniform(0, 2 * np.pi, 56))
     truth.names[1] = "held pose"
     truth.periods[1] = None
     return cmu_like_motion(v, motion.fps, motion.frame_start, f"held-pose-seed{seed}"), truth
