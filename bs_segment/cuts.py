@@ -24,7 +24,7 @@ import numpy as np
 from .behavior_string import LETTERS
 
 __all__ = ["Stretch", "KeyWord", "Segment", "Behavior", "find_stretches", "cut_points", "key_word_cycles",
-           "segments_from_cuts"]
+           "segments_from_cuts", "window_lengths", "covering_word", "mean_or_none"]
 
 
 @dataclass(frozen=True)
@@ -120,36 +120,52 @@ def key_word_cycles(words_with_counts, stretches):
     return out
 
 
+def window_lengths(stretches, word, start=None, end=None):
+    """Lengths of the matched windows of ``word``'s stretches (any letter order), only those
+    starting in ``start..end`` (inclusive) when given; [] for no word or a lone letter."""
+    if not word:
+        return []
+    key = frozenset(word)
+    return [L for st in stretches if frozenset(st.word) == key
+            for L, t in zip(st.windows, st.window_starts)
+            if (start is None or start <= t) and (end is None or t <= end)]
+
+
+def covering_word(units, labels, start, end, *, min_share=0.0):
+    """The word of frames ``start..end`` (inclusive): among ``units`` ``(first, last, word)``,
+    the word covering most of them (ties: the shorter word) when it covers at least
+    ``min_share`` of them, else the most frequent letter of ``labels[start..end]``."""
+    cover = {}
+    for s, e, w in units:
+        overlap = min(e, end) - max(s, start) + 1
+        if overlap > 0:
+            cover[w] = cover.get(w, 0) + overlap
+    if cover:
+        word = max(cover, key=lambda w: (cover[w], -len(w)))
+        if cover[word] >= min_share * (end - start + 1):
+            return word
+    return LETTERS[int(np.bincount(np.asarray(labels[start:end + 1])).argmax())]
+
+
+def mean_or_none(values):
+    return float(np.mean(values)) if len(values) else None
+
+
 def segments_from_cuts(n, cuts, stretches, lone, labels):
     """Segments between cuts with behaviour ids (see module docstring)."""
     bounds = [0] + list(cuts) + [n]
-    units = [(s.start, s.end, s.word, s) for s in stretches] + [(r.start, r.end, r.letter, None) for r in lone]
-    raw = []
-    for a, b in zip(bounds[:-1], bounds[1:]):
-        cover = {}
-        for s, e, w, _ in units:
-            ov = min(e, b - 1) - max(s, a) + 1
-            if ov > 0:
-                cover[w] = cover.get(w, 0) + ov
-        if cover:
-            word = max(cover, key=lambda w: (cover[w], -len(w)))
-        else:
-            seg = np.asarray(labels[a:b])
-            word = LETTERS[int(np.bincount(seg).argmax())]
-        inside = [w for s, e, ww, st in units if ww == word and st is not None
-                  for w, t in zip(st.windows, st.window_starts) if a <= t < b]
-        raw.append((a, b - 1, word, float(np.mean(inside)) if inside else None))
+    units = [(s.start, s.end, s.word) for s in stretches] + [(r.start, r.end, r.letter) for r in lone]
     ids = {}
     segments = []
-    for a, e, word, cyc in raw:
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        word = covering_word(units, labels, a, b - 1)
         key = frozenset(word)
         if key not in ids:
             ids[key] = len(ids)
-        segments.append(Segment(a, e, ids[key], word, cyc))
+        segments.append(Segment(a, b - 1, ids[key], word, mean_or_none(window_lengths(stretches, word, a, b - 1))))
     behaviors = []
     for key, bid in ids.items():
         clips = tuple(i for i, s in enumerate(segments) if s.behavior == bid)
         word = segments[clips[0]].word
-        cycles = [w for s in stretches if frozenset(s.word) == key for w in s.windows]
-        behaviors.append(Behavior(bid, word, clips, float(np.mean(cycles)) if cycles else None))
+        behaviors.append(Behavior(bid, word, clips, mean_or_none(window_lengths(stretches, word))))
     return segments, behaviors

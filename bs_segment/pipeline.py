@@ -107,7 +107,7 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     if (n + step - 1) // step < MIN_ANALYSIS_SAMPLES:
         raise MotionError(f"too few frames to segment: {n} frames give {(n + step - 1) // step} analysis samples "
                           f"(need at least {MIN_ANALYSIS_SAMPLES})")
-    if np.ptp(X[::step], axis=0).max() <= 1e-9:
+    if np.ptp(X[::step], axis=0).max() <= 1e-9:  # a view: no copy
         raise MotionError("the pose never changes: nothing to segment")
     t1 = time.perf_counter()
     top = _read_motion(X, motion.fps, step, p, min_cluster_seconds=p["min_cluster_seconds"],
@@ -115,10 +115,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     t2 = time.perf_counter()
     res, labels, runs, words = top.clustering, top.labels, top.runs, top.words
     segments, behaviors, stretches = top.segments, top.behaviors, top.stretches
-    if p["split_clips"] or p["join_clips"]:
-        Xa = X[::step]
-        va = speed(Xa)
-        look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
+    Xa, va = top.features, top.speed
+    look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
     if p["split_clips"]:
         min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
         segments, behaviors = split_long_clips(
@@ -149,6 +147,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
 class _Reading:
     """Clustering and string analysis of one stretch of frames (sample indices from its start)."""
 
+    features: np.ndarray  # analysis-rate rows the clustering saw
+    speed: np.ndarray
     clustering: object
     centers: np.ndarray
     labels: np.ndarray
@@ -197,7 +197,7 @@ def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=Non
     else:
         segments, behaviors, stretches = unit_segments(runs, [w.word for w in words], lone_frames=lone_frames,
                                                        min_segment_frames=max(min_seg, 1))
-    return _Reading(res, centers, labels, runs, words, segments, behaviors, stretches)
+    return _Reading(Xa, v, res, centers, labels, runs, words, segments, behaviors, stretches)
 
 
 def _centers_in_letter_order(res, old_of_new):

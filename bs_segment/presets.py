@@ -80,7 +80,7 @@ PARAMETERS = {
     "min_word_count": (_num(1, integer=True), "a word seen fewer times is a transition"),
     "analysis": (_choice(("paper", "units")), "string analysis: paper (Section IV.B cut rule) or units (units.py)"),
     "lone_letter_seconds": (_num(0.0), "a lone letter lasting longer is its own behaviour (paper: 600 frames at 120 fps)"),
-    "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins its longer neighbour"),
+    "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins the neighbour sharing more of its letters, else the longer"),
     "split_clips": (_bool, "read every clip of at least 2 x min_segment_seconds again on its own (second_look.py)"),
     "join_clips": (_bool, "join behaviours whose frames are not apart and never neighbours (second_look.py)"),
     "behavior_apart": (_num(0.0, lo_open=True),

@@ -71,8 +71,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .behavior_string import LETTERS
-from .cuts import Behavior, Segment
+from .cuts import Behavior, Segment, covering_word, mean_or_none, window_lengths
 from .density_peaks import nearest_distances
 from .errors import MotionError
 from .periods import weighted_cycle
@@ -143,33 +142,11 @@ def _kept_pieces(seg, local, rows_of, apart, min_piece_frames):
     return [tuple(p) for p in kept]
 
 
-def _windows(stretches, word, start, end):
-    """Window lengths of ``word``'s stretches whose windows start in ``start..end``."""
-    if not word:
-        return []
-    key = frozenset(word)
-    return [L for st in stretches if frozenset(st.word) == key
-            for L, t in zip(st.windows, st.window_starts) if start <= t <= end]
-
-
 def _piece_word(reading, start, end):
     """The take's word for frames ``start..end``: the key word whose stretches cover at least
-    half of them (the most, if several), else the most frequent letter (the paper's rule
-    for a segment, ``cuts.segments_from_cuts``)."""
-    cover = {}
-    for st in reading.stretches:
-        overlap = min(st.end, end) - max(st.start, start) + 1
-        if overlap > 0:
-            cover[st.word] = cover.get(st.word, 0) + overlap
-    if cover:
-        word = max(cover, key=lambda w: (cover[w], -len(w)))
-        if 2 * cover[word] >= end - start + 1:
-            return word
-    return LETTERS[int(np.bincount(np.asarray(reading.labels[start:end + 1])).argmax())]
-
-
-def _mean(values):
-    return float(np.mean(values)) if values else None
+    half of them (the most, if several), else the most frequent letter."""
+    units = [(st.start, st.end, st.word) for st in reading.stretches]
+    return covering_word(units, reading.labels, start, end, min_share=0.5)
 
 
 def _rows_of(step, n_rows):
@@ -220,7 +197,6 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         return clips_apart(Xa, va, ra, rb, alpha=alpha, beta=beta, block=block) >= min_apart * d_c
 
     pieces = []  # (start, end, behaviour key, clip index)
-    split = set()  # behaviours with a split clip
     split_clips = set()
     for ci, seg in enumerate(reading.segments):
         if progress:
@@ -236,12 +212,12 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         if len(kept) < 2:
             pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
             continue
-        split.add(seg.behavior)
         split_clips.add(ci)
         for s, e, b in kept:
             pieces.append((s, e, ("clip", ci, b), ci))
-    if not split:
+    if not split_clips:
         return reading.segments, reading.behaviors
+    split = {reading.segments[ci].behavior for ci in split_clips}  # behaviours with a split clip
     ids = {}
     for _, _, key, _ in pieces:
         ids.setdefault(key, len(ids))
@@ -250,7 +226,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         seg = reading.segments[ci]
         if ci in split_clips:
             word = _piece_word(reading, s, e)
-            segments.append(Segment(int(s), int(e), ids[key], word, _mean(_windows(reading.stretches, word, s, e))))
+            cycle = mean_or_none(window_lengths(reading.stretches, word, s, e))
+            segments.append(Segment(int(s), int(e), ids[key], word, cycle))
         else:
             segments.append(replace(seg, behavior=ids[key]))
     old = {b.id: b for b in reading.behaviors}
@@ -260,8 +237,8 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         if key[0] == "take" and key[1] not in split:
             cycle = old[key[1]].cycle_frames
         else:
-            cycle = _mean([L for i in clips for L in _windows(reading.stretches, segments[i].word,
-                                                              segments[i].start, segments[i].end)])
+            cycle = mean_or_none([L for i in clips for L in window_lengths(reading.stretches, segments[i].word,
+                                                                           segments[i].start, segments[i].end)])
         behaviors.append(Behavior(bid, segments[clips[0]].word, clips, cycle))
     return segments, behaviors
 
@@ -273,8 +250,7 @@ def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta,
     ... in order of first appearance; a joined behaviour takes the word of its first clip
     and the length-weighted mean of its clips' cycles.
     """
-    n_beh = len(behaviors)
-    if n_beh < 2:
+    if len(behaviors) < 2:
         return segments, behaviors
     rows_of = _rows_of(step, Xa.shape[0])
     pooled = {}

@@ -78,6 +78,11 @@ def _behaviour(rng, n_ch):
     return mean, amp1, amp2, ph1, ph2
 
 
+def _slow_sines(rng, t, amplitude, periods_s, n_ch):
+    """``amplitude * sin(2 pi t / P + phi)`` per channel, ``P`` uniform in ``periods_s``, random ``phi``."""
+    return amplitude * np.sin(2 * np.pi * t[:, None] / rng.uniform(*periods_s, n_ch) + rng.uniform(0.0, 2 * np.pi, n_ch))
+
+
 def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8.0, 12.0),
                         periods_s=None, fps=120.0, blend_s=0.4, noise_deg=0.3, window_s=0.5, drift_deg=0.0):
     """A synthetic capture and its truth.
@@ -143,9 +148,7 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
             weights[after, a:z] = ramp
     joints = np.einsum("bn,bnc->nc", weights, poses) + rng.normal(0.0, noise_deg, (n, n_ch))
     if drift_deg:
-        drng = np.random.default_rng([seed, 1])
-        joints += drift_deg * np.sin(2 * np.pi * t[:, None] / drng.uniform(20.0, 40.0, n_ch)
-                                     + drng.uniform(0.0, 2 * np.pi, n_ch))
+        joints += _slow_sines(np.random.default_rng([seed, 1]), t, drift_deg, (20.0, 40.0), n_ch)
     root = np.zeros((n, 6))
     root[:, 2] = np.cumsum(np.full(n, 0.05))
     root[:, 1] = 17.0
@@ -174,9 +177,8 @@ def make_held_pose_take(*, seed=0, jitter_deg=0.3, sway_deg=0.0):
     a, b = truth.cuts
     v[a:b, 6:] = v[a, 6:] + np.random.default_rng(seed + 1).normal(0.0, jitter_deg, (b - a, 56))
     if sway_deg:
-        srng = np.random.default_rng([seed, 3])
-        t = np.arange(b - a)[:, None] / motion.fps
-        v[a:b, 6:] += sway_deg * np.sin(2 * np.pi * t / srng.uniform(3.0, 6.0, 56) + srng.uniform(0, 2 * np.pi, 56))
+        t = np.arange(b - a) / motion.fps
+        v[a:b, 6:] += _slow_sines(np.random.default_rng([seed, 3]), t, sway_deg, (3.0, 6.0), 56)
     truth.names[1] = "held pose"
     truth.periods[1] = None
     return cmu_like_motion(v, motion.fps, motion.frame_start, f"held-pose-seed{seed}"), truth

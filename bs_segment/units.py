@@ -39,7 +39,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cuts import Behavior, Segment, find_stretches
+from .cuts import Behavior, Segment, find_stretches, mean_or_none, window_lengths
 
 __all__ = ["unit_segments"]
 
@@ -114,12 +114,10 @@ def unit_segments(runs, words, *, lone_frames, min_segment_frames):
     for s, e, key, word in pieces:
         if key not in ids:
             ids[key] = len(ids)
-        inside = [L for st in stretches if frozenset(st.word) == key
-                  for L, t in zip(st.windows, st.window_starts) if s <= t <= e]
-        segments.append(Segment(int(s), int(e), ids[key], word, float(np.mean(inside)) if inside else None))
+        segments.append(Segment(int(s), int(e), ids[key], word, mean_or_none(window_lengths(stretches, word, s, e))))
     behaviors = []
     for key, bid in ids.items():
         clips = tuple(i for i, sg in enumerate(segments) if sg.behavior == bid)
-        cycles = [L for st in stretches if frozenset(st.word) == key for L in st.windows]
-        behaviors.append(Behavior(bid, segments[clips[0]].word, clips, float(np.mean(cycles)) if cycles else None))
+        word = segments[clips[0]].word
+        behaviors.append(Behavior(bid, word, clips, mean_or_none(window_lengths(stretches, word))))
     return segments, behaviors, stretches
