@@ -22,8 +22,10 @@ excluded (``bs_segment.features.pose_features(motion, rotation="euler")``).
 
 Trials (``--trials``): ``86_01``, ``86_09`` (read from ``<shared>/data/cmu86``, where
 ``<shared>`` is ``$BSSEG_SHARED`` or ``../shared`` beside the repository; skipped with a
-message when absent), ``synth-<seed>`` (``bs_segment.synthetic.make_synthetic_take``), and
-the aliases ``cmu`` and ``synthetic``.
+message when absent), ``synth-<seed>`` (``bs_segment.synthetic.make_synthetic_take``), the
+hard generated takes (``HARD_TRIALS``; any ``<kind>-<seed>`` of their kinds, and
+``sway-<seed>@<degrees>``), and the aliases ``cmu``, ``synthetic``, ``hard`` and ``unseen``
+(``UNSEEN_TRIALS``: 65 further seeds of the hard kinds, not in the default run).
 
 Scoring, per trial and micro-averaged over each group of trials (the paper's protocol,
 ``bs_segment.evaluate.precision_recall``): a reported cut is correct when it falls inside
@@ -161,9 +163,20 @@ HARD_TRIALS = ("held-0", "held-1", "held-2", "squat", "short-0", "short-1", "sho
                "drift-0", "drift-1", "steps-0", "steps-1", "steps-2", "routine-0", "routine-1", "routine-2",
                "sway-0", "sway-1", "sway-2")
 
+#: Further seeded takes of the hard kinds (``--trials unseen``; not in the default run): the
+#: check that the default was not fitted to the hard takes' seeds. ``sway-<seed>@<degrees>``.
+UNSEEN_TRIALS = tuple(
+    [f"steps-{s}" for s in range(3, 19)] + [f"routine-{s}" for s in range(3, 11)]
+    + [f"held-{s}" for s in range(3, 9)]
+    + [f"sway-{s}@{d}" for s in range(3, 9) for d in (1, 3, 4)]
+    + [f"plain-{s}" for s in range(3, 11)] + [f"short-{s}" for s in range(4, 10)]
+    + [f"drift-{s}" for s in range(2, 5)])
+_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain")
 
-def load_hard_trial(name: str) -> Trial:
+
+def load_hard_trial(name: str, group: str = "hard") -> Trial:
     kind, _, seed = name.partition("-")
+    seed, _, degrees = seed.partition("@")
     if kind == "held":
         motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed))
         note = f"make_held_pose_take(seed={seed})"
@@ -171,8 +184,12 @@ def load_hard_trial(name: str) -> Trial:
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
     elif kind == "sway":
-        motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed), sway_deg=2.0)
-        note = f"make_held_pose_take(seed={seed}, sway_deg=2)"
+        deg = float(degrees) if degrees else 2.0
+        motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed), sway_deg=deg)
+        note = f"make_held_pose_take(seed={seed}, sway_deg={deg:g})"
+    elif kind == "plain":
+        motion, truth = bs.make_synthetic_take(seed=int(seed))
+        note = f"make_synthetic_take(seed={seed})"
     elif kind == "routine":
         motion, truth = bs.synthetic.make_routine_take(seed=int(seed))
         note = f"make_routine_take(seed={seed})"
@@ -185,7 +202,7 @@ def load_hard_trial(name: str) -> Trial:
     else:
         motion, truth = bs.make_synthetic_take(seed=int(seed), fps=30.0, clip_seconds=(6.0, 8.0))
         note = f"make_synthetic_take(seed={seed}, fps=30, clip_seconds=(6, 8))"
-    return Trial(name, "hard", motion, [tuple(w) for w in truth.windows], len(truth.cuts),
+    return Trial(name, group, motion, [tuple(w) for w in truth.windows], len(truth.cuts),
                  np.asarray(truth.labels, dtype=int), list(truth.names), note=note)
 
 
@@ -382,12 +399,13 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["precision"]), _fmt(r["recall"]), _fmt(r["ari"], ".3f") + star,
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
-    for group in ("cmu", "synthetic", "hard"):
+    group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated"}
+    for group in ("cmu", "synthetic", "hard", "unseen"):
         gtrials = [t for t in trials if t.group == group]
         if not gtrials:
             continue
         title = ("micro CMU " + "+".join(t.name for t in gtrials) if group == "cmu"
-                 else f"micro {'synthetic' if group == 'synthetic' else 'hard generated'} ({len(gtrials)})")
+                 else f"micro {group_titles[group]} ({len(gtrials)})")
         for key in method_keys:
             runs = [runs_by_trial[t.name][key] for t in gtrials
                     if key in runs_by_trial[t.name] and "error" not in runs_by_trial[t.name][key]]
@@ -511,6 +529,17 @@ def parse_list(text, allowed=None, what="item"):
     return items
 
 
+def _is_generated(name):
+    kind, _, rest = name.partition("-")
+    seed, _, deg = rest.partition("@")
+    if kind == "synth" or kind in _KINDS:
+        if kind == "squat":
+            return rest == ""
+        ok_deg = deg == "" or (kind == "sway" and deg.replace(".", "", 1).isdigit())
+        return seed.isdigit() and ok_deg
+    return False
+
+
 def expand_trials(items):
     out = []
     for it in items:
@@ -520,11 +549,13 @@ def expand_trials(items):
             out += [f"synth-{s}" for s in DEFAULT_SYNTHETIC_SEEDS]
         elif it == "hard":
             out += list(HARD_TRIALS)
-        elif it in CMU_TRIALS or it in HARD_TRIALS or (it.startswith("synth-") and it[6:].isdigit()):
+        elif it == "unseen":
+            out += list(UNSEEN_TRIALS)
+        elif it in CMU_TRIALS or it in HARD_TRIALS or _is_generated(it):
             out.append(it)
         else:
-            raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, {', '.join(HARD_TRIALS)}, "
-                             "cmu, synthetic or hard")
+            raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
+                             f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), cmu, synthetic, hard or unseen")
     return list(dict.fromkeys(out))
 
 
@@ -532,7 +563,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, cmu, synthetic, hard "
+                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
+                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, synthetic, hard, unseen "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
@@ -561,10 +593,10 @@ def main(argv=None) -> int:
                     skipped.append(msg)
                     continue
                 trials.append(load_cmu_trial(name))
-            elif name in HARD_TRIALS:
-                trials.append(load_hard_trial(name))
-            else:
+            elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
+            else:
+                trials.append(load_hard_trial(name, "hard" if name in HARD_TRIALS else "unseen"))
         except (ImportError, AttributeError) as exc:
             msg = f"{name}: not available ({exc})"
             print(msg, file=sys.stderr)

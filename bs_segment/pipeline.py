@@ -1,6 +1,6 @@
 """The whole method: features -> density peaks -> Behavior String -> key words -> cuts,
 then (default preset) a second look at the clips with the poses themselves
-(``second_look.py``: split long clips, join behaviours) and cycles from the poses
+(``second_look.py``: split long clips, join steady neighbours and close behaviours) and cycles from the poses
 (``periods.py``).
 
 All positions are 0-based sample indices of the source motion; the report turns them
@@ -23,7 +23,7 @@ from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
 from .periods import with_clip_periods
-from .second_look import join_close_behaviors, split_long_clips
+from .second_look import join_close_behaviors, join_steady_neighbors, pose_judges, split_long_clips
 from .units import unit_segments
 
 __all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
@@ -127,6 +127,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
                                                  d_c=LOCAL_CUTOFF_SHARE * res.d_c),
             progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
     if p["join_clips"]:
+        segments, behaviors = join_steady_neighbors(Xa, va, step, segments, behaviors, alpha=p["alpha"],
+                                                    beta=p["beta"], block=p["block"])
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
     if p["cycle_rule"] == "self_similarity":
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
@@ -195,8 +197,9 @@ def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=Non
         cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=lone_frames)
         segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
     else:
+        nearer, vote = pose_judges(Xa, v, step, alpha=p["alpha"], beta=p["beta"], block=p["block"])
         segments, behaviors, stretches = unit_segments(runs, [w.word for w in words], lone_frames=lone_frames,
-                                                       min_segment_frames=max(min_seg, 1))
+                                                       min_segment_frames=max(min_seg, 1), nearer=nearer, vote=vote)
     return _Reading(Xa, v, res, centers, labels, runs, words, segments, behaviors, stretches)
 
 

@@ -80,9 +80,11 @@ PARAMETERS = {
     "min_word_count": (_num(1, integer=True), "a word seen fewer times is a transition"),
     "analysis": (_choice(("paper", "units")), "string analysis: paper (Section IV.B cut rule) or units (units.py)"),
     "lone_letter_seconds": (_num(0.0), "a lone letter lasting longer is its own behaviour (paper: 600 frames at 120 fps)"),
-    "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins the neighbour sharing more of its letters, else the longer"),
+    "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins the neighbour sharing more of its letters "
+                                       "(a tie: the nearer by poses); short pieces in a row are read together"),
     "split_clips": (_bool, "read every clip of at least 2 x min_segment_seconds again on its own (second_look.py)"),
-    "join_clips": (_bool, "join behaviours whose frames are not apart and never neighbours (second_look.py)"),
+    "join_clips": (_bool, "join neighbouring clips that differ no more than they change inside, and behaviours "
+                          "whose frames are not apart and never neighbours (second_look.py)"),
     "behavior_apart": (_num(0.0, lo_open=True),
                        "second look: frames this many d_c apart (median nearest-frame distance) are different behaviours"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
@@ -152,7 +154,9 @@ DEFAULT_CHANGES = {
                            "squat rigs lose most cuts (8/8 -> 2/7 cuts found/reported)",
     "analysis": "units (units.py): cuts at both ends of every behaviour, clips of 3 s at least (none: 99 cuts "
                 "reported for 48 on the generated takes); the paper's end-only cut rule misses every behaviour "
-                "that is one long letter and over-cuts the rest",
+                "that is one long letter and over-cuts the rest. A letter held for two cycles inside a key word's "
+                "stretch is a unit of its own, its boundary placed by the poses (hard bench takes 56 of 60 -> 59 "
+                "of 59 with the steady-neighbour join; CMU the same, 86_01's kick is such a letter)",
     "lone_letter_seconds": "3 s, the shortest clip: a lone letter that long is a behaviour. 2 s gives CMU 8 of 11 "
                            "(a 3 s pause inside 86_09's look-around is cut), 5 s (the paper's) 8 of 10 but loses "
                            "cuts around short behaviours (held-pose steps: 139 vs 141 of 144); 3 and 4 s: 8 of 10 "
@@ -163,7 +167,9 @@ DEFAULT_CHANGES = {
                    "whose rests hold an exercise pose (8 takes, 48 cuts) 29 of 31 reported -> 46 of 48; no other "
                    "generated take changes (12 local cuts inside long, drifting behaviours rejected)",
     "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
-                  "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged",
+                  "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged; "
+                  "neighbouring clips apart by less than 1.5 x the smaller of their own changes are one clip "
+                  "(held poses that sway: 12 false cuts fewer on 65 seeded takes, none lost)",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
                   "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
                   "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",

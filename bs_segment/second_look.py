@@ -34,6 +34,12 @@ behaviours none of whose clips are neighbours (a cut between neighbours was the
 analysis's call) become one when they are not apart, closest pair first (single
 linkage), never joining groups that have neighbouring clips.
 
+**Steady neighbours** (``join_clips`` too, before the join above). A held pose that sways or
+drifts slowly can change letter in the middle of the hold, and each of its clips changes
+inside itself about as much as it differs from the next: neighbours apart by less than
+1.5 times the smaller of their own changes (first half against second half) become one
+clip (:func:`join_steady_neighbors`).
+
 Half the take's ``d_c``, not the clip's own 1 % quantile: a clip that is mostly a held
 pose has that pose's jitter for its quantile, and its moving frames then chain into the
 pose's cluster (exercise routines whose rests hold an exercise pose, 8 seeded takes, 48
@@ -58,11 +64,10 @@ Measured and left out: placing the take-level cuts by letter shares too (CMU 8 -
 correct: 86_01's kick -> punch moves out of its window); choosing every centre before the
 52-letter cap and demoting small clusters first (measured before the half-``d_c``
 reading: routine takes 39 correct of 48 reported against 37 of 40, pose-steps takes 141
--> 137 of 144); merging neighbouring clips that are not
-apart (3 fewer false cuts on held poses with a slow sway, no other change); treating a
-letter held 3 s as a pause even where a key word's stretch runs through it (at the take's
-scale it costs 86_01's kick, one 7 s letter inside the kick-and-punch alternation; in the
-second look it changes nothing once the clip is read with half the take's ``d_c``).
+-> 137 of 144); merging neighbouring clips that are not apart by the fixed yardstick
+(3 ``d_c``; 3 fewer false cuts on held poses with a slow sway, no other change, and CMU
+86_01's walk -> kick neighbours are only 3.0 apart: the ratio to the clips' own change
+replaced it).
 """
 
 from __future__ import annotations
@@ -76,7 +81,7 @@ from .density_peaks import nearest_distances
 from .errors import MotionError
 from .periods import weighted_cycle
 
-__all__ = ["split_long_clips", "join_close_behaviors", "clips_apart"]
+__all__ = ["split_long_clips", "join_close_behaviors", "join_steady_neighbors", "clips_apart", "pose_judges"]
 
 _MAX_QUERY = 2000
 _MAX_REFERENCE = 8000
@@ -286,3 +291,121 @@ def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta,
         clips = tuple(i for i, s in enumerate(new) if s.behavior == bid)
         out.append(Behavior(bid, new[clips[0]].word, clips, weighted_cycle(new, clips)))
     return new, out
+
+
+#: Neighbouring clips join when they are apart by less than this many times the smaller of
+#: their own changes (see :func:`join_steady_neighbors`).
+STEADY_RATIO = 1.5
+
+
+def _own_change(Xa, va, rows, **kw):
+    """How far a clip's first half is from its second half (``clips_apart``)."""
+    h = len(rows) // 2
+    if h < 1:
+        return 0.0
+    return clips_apart(Xa, va, rows[:h], rows[h:], **kw)
+
+
+def join_steady_neighbors(Xa, va, step, segments, behaviors, *, alpha, beta, ratio=STEADY_RATIO, block=1024):
+    """Neighbouring clips whose difference is no larger than the change inside them become one clip.
+
+    A held pose that sways or drifts slowly changes about as much between the halves of
+    each of its clips as between two of its clips, and its string can change letter in
+    the middle of it. Two neighbours are one clip when ``apart(A, B)`` is less than
+    ``ratio`` times the smaller of ``apart(first half, second half)`` of A and of B,
+    closest pair first, again after each join. The joined clip keeps the longer clip's
+    behaviour and word. Measured (development runs, every figure a ratio): cuts inside
+    generated holds that sway by 1-4 degrees 0.8-1.1, true cuts of generated takes at
+    least 21, CMU 86_01 and 86_09 true cuts 2.4-10.4 (the smallest: 86_01's punch to
+    walk); 1.5 sits between 1.1 and 2.4. Without it: 12 more false cuts on the 65 seeded
+    takes of ``bench/accuracy.py --trials unseen`` (190 correct of 207 reported instead of 195), all inside swaying
+    holds, and one on the bench (``sway-1``). The smaller of the two changes, not the
+    larger: 86_09's look-around changes a lot inside itself (its halves 9 ``d_c`` apart),
+    and the cut between it and the clap would go with the larger (ratio 0.8).
+    """
+    if len(segments) < 2:
+        return segments, behaviors
+    rows_of = _rows_of(step, Xa.shape[0])
+    kw = dict(alpha=alpha, beta=beta, block=block, max_query=500, max_reference=2000)
+    segs = list(segments)
+    changed = False
+    own, apart = {}, {}  # by (start, end) of the clips: unchanged clips are not measured again
+    while len(segs) > 1:
+        for sg in segs:
+            if (sg.start, sg.end) not in own:
+                own[sg.start, sg.end] = _own_change(Xa, va, np.asarray(rows_of(sg.start, sg.end)), **kw)
+        best = None
+        for i in range(len(segs) - 1):
+            a, b = segs[i], segs[i + 1]
+            if a.behavior == b.behavior:
+                continue
+            key = (a.start, a.end, b.end)
+            if key not in apart:
+                apart[key] = clips_apart(Xa, va, np.asarray(rows_of(a.start, a.end)),
+                                         np.asarray(rows_of(b.start, b.end)), **kw)
+            d = apart[key]
+            limit = ratio * min(own[a.start, a.end], own[b.start, b.end])
+            if d < limit and (best is None or d / limit < best[0]):
+                best = (d / limit, i)
+        if best is None:
+            break
+        i = best[1]
+        a, b = segs[i], segs[i + 1]
+        keep = a if a.length >= b.length else b
+        segs[i:i + 2] = [replace(keep, start=a.start, end=b.end)]
+        changed = True
+    if not changed:
+        return segments, behaviors
+    # renumber behaviours in order of first appearance, keeping each one's word
+    old = {b.id: b for b in behaviors}
+    ids = {}
+    for sg in segs:
+        ids.setdefault(sg.behavior, len(ids))
+    new = [replace(sg, behavior=ids[sg.behavior]) for sg in segs]
+    out = []
+    for ob, nb in ids.items():
+        clips = tuple(i for i, sg in enumerate(new) if sg.behavior == nb)
+        out.append(Behavior(nb, old[ob].word if ob in old else new[clips[0]].word, clips, weighted_cycle(new, clips)))
+    return new, out
+
+
+def pose_judges(Xa, va, step, *, alpha, beta, block=1024):
+    """The two pose questions the units ask (``units.unit_segments``), on analysis rows ``Xa``.
+
+    ``nearer(piece, left, right)``: 0 when the frames ``piece = (start, end)`` are nearer
+    (median nearest-frame distance) to the frames ``left`` than to ``right``, else 1.
+
+    ``split(span, refs_a, refs_b)``: ``t`` such that frames ``span[0] .. span[0] + t - 1``
+    go to side a and the rest to side b, where the sides are lists of frame ranges: each
+    frame of the span votes for the side holding its nearest frame, and ``t`` is the split
+    that agrees with most votes.
+    """
+    rows_of = _rows_of(step, Xa.shape[0])
+    kw = dict(alpha=alpha, beta=beta, block=block)
+
+    def rows(ranges):
+        return np.unique(np.concatenate([np.asarray(rows_of(s, e)) for s, e in ranges]))
+
+    def nearest(q, ref):
+        r = ref[~np.isin(ref, q)]
+        r = r[_spaced(r.size, _MAX_REFERENCE)]
+        if r.size == 0:
+            return np.full(q.size, np.inf)
+        return nearest_distances(Xa[q], va[q], Xa[r], va[r], **kw)
+
+    def nearer(piece, left, right):
+        q = np.asarray(rows_of(*piece))
+        q = q[_spaced(q.size, _MAX_QUERY)]
+        d = [float(np.median(nearest(q, rows([side])))) for side in (left, right)]
+        return 0 if d[0] <= d[1] else 1
+
+    def split(span, refs_a, refs_b):
+        q = np.asarray(rows_of(*span))
+        to_a = (nearest(q, rows(refs_a)) <= nearest(q, rows(refs_b))).astype(float)
+        # agreement of split t (rows[:t] -> a): votes for a before t plus votes for b from t
+        agree = np.concatenate([[0.0], np.cumsum(to_a)]) + np.concatenate([np.cumsum((1.0 - to_a)[::-1])[::-1], [0.0]])
+        t = int(np.argmax(agree))
+        frames = span[1] - span[0] + 1
+        return int(min(frames, max(0, round(t * frames / q.size))))
+
+    return nearer, split

@@ -117,12 +117,95 @@ def test_default_cuts_a_short_behaviour_of_held_poses():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_default_cuts_an_exercise_routine_with_rests(seed):
     # sets of exercises with rests held at a pose of the first exercise: the take's string
-    # spells the rests with one of the exercise's letters; the second look (half the take's
-    # d_c) cuts them out again
+    # spells each rest as one long run of one of the exercise's letters, inside the
+    # exercise's stretch; held runs are units of their own, and the poses say where the
+    # exercise's own run of that letter ends
     motion, truth = bs.synthetic.make_routine_take(seed=seed)
     r = bs.segment(motion)
     pr = precision_recall(r.cuts, truth.windows)
     assert (pr.tp, pr.n_reported) == (6, 6), (r.cuts, truth.cuts)
     ids = [s.behavior for s in r.segments]
     assert ids[1] == ids[3] == ids[5] and ids[0] == ids[4] and len(set(ids)) == 4
-    assert precision_recall(bs.segment(motion, split_clips=False).cuts, truth.windows).tp < 6  # without it
+    # the take-level reading does it: the second look is not needed
+    assert precision_recall(bs.segment(motion, split_clips=False).cuts, truth.windows).tp == 6
+
+
+def test_a_letter_held_for_two_cycles_inside_a_stretch_is_its_own_unit():
+    # an AB cycle (1 s windows) that stops in its A phase for 4 s, then cycles on: the AB
+    # stretch runs through the long A, but a phase cannot last two whole cycles
+    text = "A50B50" * 6 + "A480" + "B50A50" * 6
+    cuts, segs = units(text, lone=360, min_seg=120)
+    assert [s.word for s in segs] == ["AB", "A", "AB"]
+    assert segs[0].behavior == segs[2].behavior != segs[1].behavior
+    # without poses, one typical A run (50) of each side goes back to the cycle
+    assert cuts == [600 + 50, 1080 - 50]
+
+
+def test_a_long_phase_of_a_slow_cycle_is_not_a_hold():
+    # every run is 3 s (a slow cycle): no run lasts two cycles, so no run is held
+    cuts, segs = units("A360B360" * 4, lone=360, min_seg=120)
+    assert cuts == [] and [s.word for s in segs] == ["AB"]
+
+
+def test_the_poses_place_a_held_runs_boundary():
+    # the vote says where the span at the end of the held run splits: the boundary follows it
+    text = "A50B50" * 6 + "A480" + "B50A50" * 6
+    runs = parse_behavior_string(text)
+    spans = []
+
+    def vote(span, refs_a, refs_b):
+        spans.append(span)
+        return 10  # the first 10 frames of the span go to side a
+
+    segs, _, _ = unit_segments(runs, ["AB"], lone_frames=360, min_segment_frames=120, vote=vote)
+    assert spans == [(600, 649), (1030, 1079)]  # one typical A run at each end of A480 (600..1079)
+    # head: 10 frames to the cycle before; tail: 10 frames stay held, the rest to the cycle after
+    assert [s.start for s in segs[1:]] == [610, 1040]
+
+
+def test_short_pieces_between_two_clips_are_shared_where_the_poses_split():
+    # an XY piece and a ZW piece between two lone letters: together shorter than a clip
+    text = "A400" + "X30Y30X30Y30" + "Z20W20Z20W20" + "B400"
+    runs = parse_behavior_string(text)
+    seen = []
+
+    def vote(span, refs_a, refs_b):
+        seen.append((span, refs_a, refs_b))
+        return 70
+
+    segs, _, _ = unit_segments(runs, ["XY", "ZW"], lone_frames=300, min_segment_frames=250, vote=vote)
+    assert seen == [((400, 599), [(0, 399)], [(600, 999)])]
+    assert [(s.start, s.end, s.word) for s in segs] == [(0, 469, "A"), (470, 999, "B")]
+
+
+def test_short_pieces_that_last_a_clip_together_merge_among_themselves():
+    # a six-phase cycle spelled by many short words (no word of up to 3 letters spans it)
+    # on both sides of a held E: the cycle's pieces join each other, not the held letter
+    # that shares one of their letters
+    cycle = "A30B20C20D20E20F30" * 5  # 700 frames
+    text = cycle + "E900" + cycle
+    runs = parse_behavior_string(text)
+    words = [w.word for w in key_words([r.letter for r in runs])]
+
+    def keep_held(span, refs_a, refs_b):  # the poses say: the held run's ends are held
+        held_first = 700 <= refs_a[0][0] and refs_a[-1][1] <= 1599
+        return span[1] - span[0] + 1 if held_first else 0
+
+    segs, _, _ = unit_segments(runs, words, lone_frames=360, min_segment_frames=360,
+                               nearer=lambda piece, left, right: 0, vote=keep_held)
+    assert [s.start for s in segs[1:]] == [700, 1600]
+    assert segs[0].behavior == segs[2].behavior != segs[1].behavior
+
+
+@pytest.mark.parametrize("seed,sway", [(1, 2.0), (3, 3.0), (4, 1.0), (5, 4.0)])
+def test_a_held_pose_that_sways_stays_one_clip(seed, sway):
+    # the sway moves the held pose across clusters; neighbouring clips that differ no more
+    # than each changes inside itself are one clip
+    motion, truth = bs.synthetic.make_held_pose_take(seed=seed, sway_deg=sway)
+    r = bs.segment(motion)
+    pr = precision_recall(r.cuts, truth.windows)
+    assert (pr.tp, pr.n_reported) == (2, 2), (r.cuts, truth.cuts)
+    ids = [s.behavior for s in r.segments]
+    assert ids[0] == ids[2] != ids[1]
+    # without the join of steady neighbours the hold is cut inside
+    assert len(bs.segment(motion, join_clips=False).cuts) > 2
