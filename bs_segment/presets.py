@@ -130,7 +130,7 @@ PRESETS["default"] = dict(
 #: it, the share of true cuts found on three families of generated takes: seeded cyclic takes
 #: (``bs_segment.synthetic``), the same with a held, swaying pose between two behaviours, and
 #: the walk / wave / squat rigs of ``tests/binary``, and short 30 fps takes (6-8 s clips). The
-#: default scores CMU 0.80/0.80 (ARI 0.86) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
+#: default scores CMU 0.80/0.80 (ARI 0.87) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
 #: and 12/12 each on 15-25 s clips, plain and drifting) with no false one, and 141 of 144 on
 #: takes with a short behaviour of held poses (``synthetic.make_pose_steps_take``). A string-analysis
 #: setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8 cuts around

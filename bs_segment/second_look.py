@@ -384,6 +384,8 @@ def pose_judges(Xa, va, step, *, alpha, beta, block=1024):
     kw = dict(alpha=alpha, beta=beta, block=block)
 
     def rows(ranges):
+        if not ranges:
+            return np.zeros(0, dtype=np.int64)
         return np.unique(np.concatenate([np.asarray(rows_of(s, e)) for s, e in ranges]))
 
     def nearest(q, ref):

@@ -13,19 +13,21 @@ string is read as a sequence of *units*:
    whole cycles; a held pose, or a behaviour the clustering reads as one letter, can (a
    swaying hold that stops in one phase of the cycle around it; an exercise set whose
    rests hold one of its own poses; CMU 86_01's leg kick, one 7 s letter inside the
-   kick-and-punch alternation). Where a held run touches a unit whose word spells its
-   letter, that word's own run of the letter is part of the held run; the boundary moves
-   into the held run by up to one typical run of the letter in the word's stretches (the
-   median), to where the span's frames split best between the held run's other frames and
-   the word's frames (each votes for the side holding its nearest frame, the split agrees
-   with most votes; ``second_look.pose_judges``). Without poses the boundary moves by the
-   whole typical run;
+   kick-and-punch alternation);
 2. every stretch of a key word (Algorithm 1, as in the paper) claims its runs; where
    stretches of two words overlap, the longer stretch (in frames) claims first;
 3. an unclaimed run lasting at least ``lone_seconds`` is a lone-letter unit (the paper's
    independent behaviour, with the limit as a parameter);
 4. the remaining runs are noise and join the unit that follows them (the last ones join
-   the unit before), as the paper's end-only cut rule implies;
+   the unit before), as the paper's end-only cut rule implies. Where a run touches
+   another unit whose word spells the run's letter, the other unit's own run of that
+   letter can be part of it (a held run that ends in the phase the cycle after it starts
+   with; two behaviours that share a letter, whose boundary is one long run of it, claimed
+   by the longer stretch). The boundary moves into the run by up to one typical run of the
+   letter in the other word's stretches (the median), to where the span's frames split
+   best between the two units' frames (each votes for the side holding its nearest frame;
+   the split agrees with most votes; ``second_look.pose_judges``). Without poses a held
+   run's boundary moves by the whole typical run and any other stays;
 5. neighbouring units of the same behaviour (same word or letter) merge. Consecutive
    pieces each shorter than ``min_segment_seconds`` are read together: when together
    they last that long they merge among themselves only (a cycle of more phases than a
@@ -44,9 +46,12 @@ string is read as a sequence of *units*:
 Measured (``bench/accuracy.py``, and ``--trials unseen``: 65 further seeded takes of
 the bench's kinds with 195 true cuts: pose steps, routines, held poses, holds swaying by
 1, 3 and 4 degrees, plain, short 30 fps and drifting takes; correct of reported). All of
-1, 5, 6's tie-break and ``second_look.join_steady_neighbors`` together: bench hard takes
-56 of 60 -> 59 of 59, unseen takes 182 of 201 -> 190 of 195, CMU 8 of 10 (the same).
-Each left out on its own: held runs (1) bench 58 of 59, unseen 186 of 195; the
+1, 4's boundaries of held runs, 5, 6's tie-break and ``second_look.join_steady_neighbors``
+together: bench hard takes 56 of 60 -> 59 of 59, unseen takes 182 of 201 -> 190 of 195,
+CMU 8 of 10 (the same). Moving the boundaries of shared runs between two words too (4):
+unseen 190 -> 193 of 195, another 53 seeded takes (``plain-11..40``, ``short-10..24``,
+``steps-19..26``) 155 -> 157 of 159, bench and CMU cuts the same (86_09 ARI 0.92 -> 0.94).
+Each of the first group left out on its own: held runs (1) bench 58 of 59, unseen 186 of 195; the
 boundary by poses (the whole typical run instead) 58 of 59 and 183 of 195 (routine rests
 cut one run early); no boundary move at all CMU 7 of 10 (86_01's kick then ends where its
 letter does, 1 s after the human's cut), bench 57 of 59, unseen 186; the groups of
@@ -140,46 +145,71 @@ def _claim(runs, words, lone_frames):
     return owner, stretches, held
 
 
-def _trim_held(runs, owner, stretches, held, vote=None):
-    """Where a held run touches a word unit that spells its letter, the boundary moves
-    into the held run by up to one typical run of that letter in the word's stretches
-    (the median, held runs left out; at most a quarter of the held run, so that both ends
-    can move and the held unit keeps half of it): with ``vote``,
-    to where the poses of that span split best between the held run's other frames and
-    the word's runs; without it, by the whole typical run."""
-    if not held:
+def _typical_run(runs, stretches, word, letter, held):
+    """Median length of ``letter``'s runs in ``word``'s stretches (held runs left out), or 0."""
+    key = frozenset(word)
+    lengths = [runs[i].length for st in stretches if frozenset(st.word) == key
+               for i in range(st.first_run, st.last_run + 1) if runs[i].letter == letter and i not in held]
+    return int(round(float(np.median(lengths)))) if lengths else 0
+
+
+def _word_frames(runs, stretches, word, r, held):
+    """Frame ranges of the runs of ``word``'s stretch holding run ``r`` (all its stretches
+    when none does), held runs left out."""
+    key = frozenset(word)
+    mine = [st for st in stretches if frozenset(st.word) == key]
+    near = [st for st in mine if st.first_run <= r <= st.last_run] or mine
+    return [(runs[i].start, runs[i].end) for st in near for i in range(st.first_run, st.last_run + 1)
+            if i not in held]
+
+
+def _shared_boundaries(runs, owner, stretches, held, vote=None):
+    """Where a run touches another unit whose word spells the run's letter, part of the run
+    may be that unit's: the boundary moves into the run by up to one typical run of the
+    letter in that word's stretches. Held runs (at most a quarter of the run at each end, so
+    that the held unit keeps half of it): with ``vote``, to where the poses of that span
+    split best between the held run's other frames and the word's frames; without it, by
+    the whole typical run. Other runs (at most all but one frame; only with ``vote``, and
+    only when one side of the boundary spells the other's letter): between the two words'
+    frames."""
+    n = len(runs)
+    moves = {}  # r -> {"head"/"tail": [frames, word, ref]}
+    for r, run in enumerate(runs):
+        is_held = r in held
+        if not is_held and vote is None:
+            continue
+        for side, q in (("head", r - 1), ("tail", r + 1)):
+            if not (0 <= q < n) or q in held:
+                continue
+            word = owner[q]
+            if word is None or len(word) < 2 or run.letter not in word or frozenset(word) == frozenset(owner[r]):
+                continue
+            if not is_held and runs[q].letter in owner[r]:
+                continue  # both sides spell each other's letter: no side to prefer
+            typical = _typical_run(runs, stretches, word, run.letter, held)
+            limit = run.length // 4 if is_held else run.length - 1
+            ref = _word_frames(runs, stretches, word, q, held)
+            if typical and ref and limit > 0:
+                moves.setdefault(r, {})[side] = [min(typical, limit), word, ref]
+    if not moves:
         return list(runs), list(owner)
     out_runs, out_owner = [], []
     for r, run in enumerate(runs):
-        if r not in held:
+        if r not in moves:
             out_runs.append(run)
             out_owner.append(owner[r])
             continue
-        cut = {}
-        for side, q in (("head", r - 1), ("tail", r + 1)):
-            if not (0 <= q < len(runs)) or q in held:
-                continue
-            word = owner[q]
-            if word is None or len(word) < 2 or run.letter not in word:
-                continue
-            key = frozenset(word)
-            mine = [st for st in stretches if frozenset(st.word) == key]
-            near = [st for st in mine if st.first_run <= q <= st.last_run] or mine
-            lengths = [runs[i].length for st in mine for i in range(st.first_run, st.last_run + 1)
-                       if runs[i].letter == run.letter and i not in held]
-            ref = [(runs[i].start, runs[i].end) for st in near for i in range(st.first_run, st.last_run + 1)
-                   if i not in held]
-            if lengths and ref:
-                cut[side] = [min(int(round(float(np.median(lengths)))), run.length // 4), word, ref]
-        head = cut.get("head", [0, None, None])
-        tail = cut.get("tail", [0, None, None])
-        core = [(run.start + head[0], run.end - tail[0])]
+        head = moves[r].get("head", [0, None, None])
+        tail = moves[r].get("tail", [0, None, None])
+        if r in held:
+            own = [(run.start + head[0], run.end - tail[0])]
+        else:
+            own = _word_frames(runs, stretches, owner[r], r, held) if len(owner[r]) > 1 else [(run.start, run.end)]
         if vote is not None:
             if head[0]:  # frames run.start .. run.start + t - 1 go to the word before
-                head[0] = vote((run.start, run.start + head[0] - 1), head[2], core)
+                head[0] = vote((run.start, run.start + head[0] - 1), head[2], own)
             if tail[0]:  # frames from run.end - tail + t go to the word after
-                t = vote((run.end - tail[0] + 1, run.end), core, tail[2])
-                tail[0] = tail[0] - t
+                tail[0] = tail[0] - vote((run.end - tail[0] + 1, run.end), own, tail[2])
         start, end = run.start, run.end
         if head[0]:
             out_runs.append(Run(run.letter, start, head[0]))
@@ -277,7 +307,7 @@ def _group_short(pieces, min_len, vote, nearer):
 def unit_segments(runs, words, *, lone_frames, min_segment_frames, nearer=None, vote=None):
     """Segments and behaviours from units (see module docstring); returns (segments, behaviors, stretches)."""
     owner, stretches, held = _claim(runs, words, lone_frames)
-    runs, owner = _trim_held(runs, owner, stretches, held, vote=vote)
+    runs, owner = _shared_boundaries(runs, owner, stretches, held, vote=vote)
     pieces = []  # [start, end, key]
     for run, key in zip(runs, owner):
         k = frozenset(key)

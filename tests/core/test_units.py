@@ -209,3 +209,31 @@ def test_a_held_pose_that_sways_stays_one_clip(seed, sway):
     assert ids[0] == ids[2] != ids[1]
     # without the join of steady neighbours the hold is cut inside
     assert len(bs.segment(motion, join_clips=False).cuts) > 2
+
+
+def test_a_run_two_words_share_is_split_where_the_poses_say():
+    # an AB cycle, then a BC cycle: the B150 between them belongs to both stretches (the
+    # longer, AB, claims it), and the BC behaviour's first B phase is its end
+    text = "A50B50" * 6 + "A50B150" + "C50B50" * 6
+    runs = parse_behavior_string(text)
+    spans = []
+
+    def vote(span, refs_a, refs_b):
+        spans.append(span)
+        return 20  # 20 frames stay with the AB unit
+
+    segs, _, _ = unit_segments(runs, ["AB", "BC"], lone_frames=360, min_segment_frames=120, vote=vote)
+    assert spans == [(750, 799)]  # one typical B run of the BC stretches (50) at the end of B150 (650..799)
+    assert [s.start for s in segs[1:]] == [770]
+    # without poses the boundary stays at the end of the run
+    segs, _, _ = unit_segments(runs, ["AB", "BC"], lone_frames=360, min_segment_frames=120)
+    assert [s.start for s in segs[1:]] == [800]
+
+
+@pytest.mark.parametrize("seed", [10, 32])
+def test_behaviours_that_share_a_letter_are_cut_inside_the_shared_run(seed):
+    # generated takes whose neighbouring behaviours spell their boundary with one long run
+    # of a letter both words hold
+    motion, truth = bs.make_synthetic_take(seed=seed)
+    pr = precision_recall(bs.segment(motion).cuts, truth.windows)
+    assert (pr.tp, pr.n_reported) == (3, 3)
