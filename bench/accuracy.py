@@ -46,7 +46,7 @@ import os
 import platform
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -140,6 +140,21 @@ def load_cmu_trial(name: str) -> Trial:
     labels, names = _label_ids(truth.labels_per_frame(motion.n_frames, frame_start=motion.frame_start))
     return Trial(name, "cmu", motion, truth.windows, len(truth.cuts), labels, names,
                  cut_to_window_units=cmu_cut_frame)
+
+
+#: CMU trials resampled to lower capture rates (``<trial>@<fps>``, ``--trials cmu-rates``): every
+#: k-th frame, as a capture at that rate would hold; scored against the same windows.
+CMU_RATE_TRIALS = ("86_01@60", "86_09@60", "86_01@30", "86_09@30")
+
+
+def load_cmu_rate_trial(name: str) -> Trial:
+    base, _, rate = name.partition("@")
+    full = load_cmu_trial(base)
+    k = int(round(full.motion.fps / float(rate)))
+    motion = replace(full.motion, values=full.motion.values[::k], fps=full.motion.fps / k)
+    return Trial(name, f"cmu@{rate}", motion, full.windows, full.n_true, full.labels[::k], full.label_names,
+                 note=f"{base}, every {k}th frame ({motion.fps:g} fps)",
+                 cut_to_window_units=lambda cut, m, k=k: int(cut) * k + int(m.frame_start))
 
 
 def cmu_cut_frame(cut: int, motion) -> int:
@@ -400,12 +415,14 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
     group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated"}
-    for group in ("cmu", "synthetic", "hard", "unseen"):
+    for group in dict.fromkeys(t.group for t in trials):
         gtrials = [t for t in trials if t.group == group]
-        if not gtrials:
-            continue
-        title = ("micro CMU " + "+".join(t.name for t in gtrials) if group == "cmu"
-                 else f"micro {group_titles[group]} ({len(gtrials)})")
+        if group == "cmu":
+            title = "micro CMU " + "+".join(t.name for t in gtrials)
+        elif group.startswith("cmu@"):
+            title = f"micro CMU at {group[4:]} fps " + "+".join(t.name.partition("@")[0] for t in gtrials)
+        else:
+            title = f"micro {group_titles[group]} ({len(gtrials)})"
         for key in method_keys:
             runs = [runs_by_trial[t.name][key] for t in gtrials
                     if key in runs_by_trial[t.name] and "error" not in runs_by_trial[t.name][key]]
@@ -437,7 +454,7 @@ def render_cut_lists(trials, runs_by_trial, method_keys) -> str:
     out = []
     for trial in trials:
         conv = trial.cut_to_window_units or _same_row
-        unit = "frame numbers" if trial.group == "cmu" else "rows"
+        unit = "frame numbers" if trial.group.startswith("cmu") else "rows"
         out.append(f"{trial.name} windows ({unit}; + = cut inside a window): "
                    + " ".join(f"{lo}-{hi}" for lo, hi in trial.windows))
         for key in method_keys:
@@ -545,17 +562,20 @@ def expand_trials(items):
     for it in items:
         if it == "cmu":
             out += list(CMU_TRIALS)
+        elif it == "cmu-rates":
+            out += list(CMU_RATE_TRIALS)
         elif it == "synthetic":
             out += [f"synth-{s}" for s in DEFAULT_SYNTHETIC_SEEDS]
         elif it == "hard":
             out += list(HARD_TRIALS)
         elif it == "unseen":
             out += list(UNSEEN_TRIALS)
-        elif it in CMU_TRIALS or it in HARD_TRIALS or _is_generated(it):
+        elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or _is_generated(it):
             out.append(it)
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
-                             f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), cmu, synthetic, hard or unseen")
+                             f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, "
+                             "synthetic, hard or unseen")
     return list(dict.fromkeys(out))
 
 
@@ -563,8 +583,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
-                    help="comma list: 86_01, 86_09, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
-                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, synthetic, hard, unseen "
+                    help="comma list: 86_01, 86_09, 86_01@60, 86_09@60, 86_01@30, 86_09@30, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
+                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
@@ -585,14 +605,15 @@ def main(argv=None) -> int:
     trials: list[Trial] = []
     for name in trial_names:
         try:
-            if name in CMU_TRIALS:
-                if not (cmu_dir() / f"{name}.amc").is_file():
+            if name in CMU_TRIALS or name in CMU_RATE_TRIALS:
+                base = name.partition("@")[0]
+                if not (cmu_dir() / f"{base}.amc").is_file():
                     msg = (f"{name}: CMU data not found in {cmu_dir()} (set BSSEG_SHARED to the folder "
                            f"holding data/cmu86/)")
                     print(msg, file=sys.stderr)
                     skipped.append(msg)
                     continue
-                trials.append(load_cmu_trial(name))
+                trials.append(load_cmu_trial(name) if name in CMU_TRIALS else load_cmu_rate_trial(name))
             elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
             else:

@@ -120,7 +120,7 @@ PRESETS = {
     },
 }
 PRESETS["default"] = dict(
-    PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=30.0, center_rule="delta",
+    PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0,
     min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=3.0, min_segment_seconds=3.0,
     split_clips=True, join_clips=True, cycle_rule="self_similarity")
@@ -140,12 +140,17 @@ DEFAULT_CHANGES = {
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
                 "on CMU raw Euler angles score the same",
     "analysis_fps": "at most 120 fps (CMU's rate; slower sources are analysed at their own rate): 30 fps is 16x "
-                    "cheaper (use it for hour-long takes) but finds 4 of 9 reported on CMU (an earlier default: "
-                    "4 of 10, 3 of 108 generated cuts missed and 3 added; 60 fps: CMU 7 of 12)",
+                    "cheaper (use it for hour-long takes) and finds 8 of 10 on CMU too, but 58 of 59 hard generated "
+                    "cuts and 190 of 198 reported on the unseen takes (120 fps: 59 of 59, 193 of 195); 60 fps: CMU "
+                    "8 of 10, hard 56 of 59",
     "beta": "0: the speed term of Eq. 2 lowered CMU P/R wherever it was tried (e.g. 0.80/0.80 -> 0.67/0.60)",
-    "min_neighbors": "30: on short or low-rate takes 1 % of the points is a handful, too few for a density "
-                     "estimate; the share is raised so a point has 30 neighbours on average (CMU at 120 fps is "
-                     "unchanged; short 30 fps takes 13/15 -> 18/18 cuts found/reported)",
+    "min_neighbors": "20: on short or low-rate takes 1 % of the points is a handful, too few for a density "
+                     "estimate; the share is raised so a point has 20 neighbours on average. CMU at 120 and 60 "
+                     "fps is the same for any floor from 0 to 30; CMU resampled to 30 fps (bench --trials "
+                     "cmu-rates) finds 8 of 10 at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30; the "
+                     "generated and unseen takes are the same from 0 to 30 (and 42 generated takes resampled "
+                     "to 30 fps: 136 of 138 at 20 and at 30). An earlier default needed 30 on short 30 fps "
+                     "takes (13/15 -> 18/18 cuts found/reported); the second look made that moot",
     "center_rule": "delta: every density peak at least d_c (the kernel's reach) from any denser point is a "
                    "centre; the gamma-gap rule finds 2-3 clusters on CMU, too few to tell walking from the "
                    "behaviours between walks (0.33/0.10 with it)",

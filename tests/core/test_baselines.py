@@ -160,3 +160,35 @@ def test_the_harness_scores_the_truth_as_perfect_and_a_shifted_answer_as_wrong()
     wrong = acc.score({"method": "pca", "cuts": late, "groups": acc.groups_from_cuts(late, trial.n_frames)}, trial)
     assert wrong["tp"] == 0 and wrong["precision"] == 0.0 and wrong["ari_of"] == "segments"
     assert wrong["ari"] < 1.0
+
+
+def test_trial_names_expand_and_unknown_ones_are_refused():
+    acc = _accuracy_module()
+    assert acc.expand_trials(["cmu-rates"]) == list(acc.CMU_RATE_TRIALS)
+    unseen = acc.expand_trials(["unseen"])
+    assert len(unseen) == 65 and not set(unseen) & set(acc.HARD_TRIALS)
+    assert acc.expand_trials(["sway-4@3", "plain-7", "squat"]) == ["sway-4@3", "plain-7", "squat"]
+    for bad in ("sway-x", "plain-3@2", "squat-1", "walk-1", "86_02"):
+        with pytest.raises(SystemExit):
+            acc.expand_trials([bad])
+
+
+def test_a_swaying_hold_trial_takes_its_degrees_from_the_name():
+    acc = _accuracy_module()
+    two = acc.load_hard_trial("sway-1")
+    three = acc.load_hard_trial("sway-1@3", "unseen")
+    assert two.group == "hard" and three.group == "unseen" and "sway_deg=3" in three.note
+    a, b = two.windows[0][1], two.windows[1][0]  # inside the hold, the sway is larger at 3 degrees
+    assert np.ptp(three.motion.values[a:b, 6:]) > np.ptp(two.motion.values[a:b, 6:])
+
+
+def test_a_resampled_cmu_cut_is_scored_at_the_source_frame(monkeypatch):
+    acc = _accuracy_module()
+    motion, truth = acc.bs.make_synthetic_take(seed=0)  # stands in for a CMU take at 120 fps
+    full = acc.Trial("86_01", "cmu", motion, [(500, 600)], 1, np.asarray(truth.labels), ["a", "b", "c"],
+                     cut_to_window_units=acc.cmu_cut_frame)
+    monkeypatch.setattr(acc, "load_cmu_trial", lambda name: full)
+    t = acc.load_cmu_rate_trial("86_01@30")
+    assert t.group == "cmu@30" and t.motion.fps == 30.0
+    assert t.motion.n_frames == (motion.n_frames + 3) // 4 and t.labels.size == t.motion.n_frames
+    assert t.cut_to_window_units(137, t.motion) == 137 * 4 + motion.frame_start
