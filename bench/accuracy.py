@@ -25,7 +25,8 @@ Trials (``--trials``): ``86_01``, ``86_09`` (read from ``<shared>/data/cmu86``, 
 message when absent), ``synth-<seed>`` (``bs_segment.synthetic.make_synthetic_take``), the
 hard generated takes (``HARD_TRIALS``; any ``<kind>-<seed>`` of their kinds, and
 ``sway-<seed>@<degrees>``), and the aliases ``cmu``, ``synthetic``, ``hard`` and ``unseen``
-(``UNSEEN_TRIALS``: 65 further seeds of the hard kinds, not in the default run).
+(``UNSEEN_TRIALS``: 65 further seeds of the hard kinds, not in the default run), ``brief``
+(``BRIEF_TRIALS``: 20 takes of 3.5-4.5 s clips) and ``cmu-rates`` (``CMU_RATE_TRIALS``).
 
 Scoring, per trial and micro-averaged over each group of trials (the paper's protocol,
 ``bs_segment.evaluate.precision_recall``): a reported cut is correct when it falls inside
@@ -186,7 +187,10 @@ UNSEEN_TRIALS = tuple(
     + [f"sway-{s}@{d}" for s in range(3, 9) for d in (1, 3, 4)]
     + [f"plain-{s}" for s in range(3, 11)] + [f"short-{s}" for s in range(4, 10)]
     + [f"drift-{s}" for s in range(2, 5)])
-_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain")
+#: Brief behaviours (``--trials brief``): plain takes whose clips last 3.5-4.5 s, just over the
+#: default's shortest clip (3 s) and under its second look (6 s); a known weak spot.
+BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
+_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief")
 
 
 def load_hard_trial(name: str, group: str = "hard") -> Trial:
@@ -205,6 +209,9 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
     elif kind == "plain":
         motion, truth = bs.make_synthetic_take(seed=int(seed))
         note = f"make_synthetic_take(seed={seed})"
+    elif kind == "brief":
+        motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(3.5, 4.5))
+        note = f"make_synthetic_take(seed={seed}, clip_seconds=(3.5, 4.5))"
     elif kind == "routine":
         motion, truth = bs.synthetic.make_routine_take(seed=int(seed))
         note = f"make_routine_take(seed={seed})"
@@ -414,7 +421,8 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["precision"]), _fmt(r["recall"]), _fmt(r["ari"], ".3f") + star,
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
-    group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated"}
+    group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated",
+                    "brief": "brief generated"}
     for group in dict.fromkeys(t.group for t in trials):
         gtrials = [t for t in trials if t.group == group]
         if group == "cmu":
@@ -570,12 +578,14 @@ def expand_trials(items):
             out += list(HARD_TRIALS)
         elif it == "unseen":
             out += list(UNSEEN_TRIALS)
+        elif it == "brief":
+            out += list(BRIEF_TRIALS)
         elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or _is_generated(it):
             out.append(it)
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
                              f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, "
-                             "synthetic, hard or unseen")
+                             "synthetic, hard, unseen or brief")
     return list(dict.fromkeys(out))
 
 
@@ -584,7 +594,7 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
                     help="comma list: 86_01, 86_09, 86_01@60, 86_09@60, 86_01@30, 86_09@30, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
-                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen "
+                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen, brief "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
@@ -617,7 +627,8 @@ def main(argv=None) -> int:
             elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
             else:
-                trials.append(load_hard_trial(name, "hard" if name in HARD_TRIALS else "unseen"))
+                group = "hard" if name in HARD_TRIALS else "brief" if name.startswith("brief-") else "unseen"
+                trials.append(load_hard_trial(name, group))
         except (ImportError, AttributeError) as exc:
             msg = f"{name}: not available ({exc})"
             print(msg, file=sys.stderr)

@@ -67,7 +67,11 @@ reading: routine takes 39 correct of 48 reported against 37 of 40, pose-steps ta
 -> 137 of 144); merging neighbouring clips that are not apart by the fixed yardstick
 (3 ``d_c``; 3 fewer false cuts on held poses with a slow sway, no other change, and CMU
 86_01's walk -> kick neighbours are only 3.0 apart: the ratio to the clips' own change
-replaced it).
+replaced it); splitting a clip whose local string reads as one behaviour at its best
+letter-share split when the halves are apart (``bench/accuracy.py --trials brief``, 20
+takes of 3.5-4.5 s behaviours: 55 of 56 -> 58 of 60, but CMU 8 of 10 -> 8 of 11: 86_09's
+look-around is split, its halves 9 ``d_c`` apart, while the true cuts of the brief takes
+were 13-18 apart and walks' halves 1.1-2.8).
 """
 
 from __future__ import annotations
