@@ -210,6 +210,7 @@ def _shared_boundaries(runs, owner, stretches, held, vote=None):
                 head[0] = vote((run.start, run.start + head[0] - 1), head[2], own)
             if tail[0]:  # frames from run.end - tail + t go to the word after
                 tail[0] = tail[0] - vote((run.end - tail[0] + 1, run.end), own, tail[2])
+        tail[0] = max(0, min(tail[0], run.length - 1 - head[0]))  # the run keeps a frame of its own
         start, end = run.start, run.end
         if head[0]:
             out_runs.append(Run(run.letter, start, head[0]))

@@ -237,3 +237,21 @@ def test_behaviours_that_share_a_letter_are_cut_inside_the_shared_run(seed):
     motion, truth = bs.make_synthetic_take(seed=seed)
     pr = precision_recall(bs.segment(motion).cuts, truth.windows)
     assert (pr.tp, pr.n_reported) == (3, 3)
+
+
+def test_a_run_shared_on_both_sides_keeps_a_frame_of_its_own():
+    # a B run of a BD unit between an AB and a BC unit, both of which spell B: a vote that
+    # gives each whole span to the neighbour cannot take more than the run holds
+    from bs_segment.cuts import find_stretches
+    from bs_segment.units import _shared_boundaries
+
+    runs = parse_behavior_string("A100B100C100")
+    stretches = find_stretches(runs, "AB") + find_stretches(runs, "BC")
+
+    def to_the_neighbour(span, refs_a, refs_b):
+        return span[1] - span[0] + 1 if span[0] == 100 else 0  # head: all to the word before; tail: all after
+
+    out_runs, out_owner = _shared_boundaries(runs, ["AB", "BD", "BC"], stretches, set(), vote=to_the_neighbour)
+    assert [(r.letter, r.start, r.length) for r in out_runs] == [("A", 0, 100), ("B", 100, 99), ("B", 199, 1),
+                                                                  ("C", 200, 100)]
+    assert out_owner == ["AB", "AB", "BD", "BC"]
