@@ -19,6 +19,17 @@ def units(text, lone=240, min_seg=1):
     return [s.start for s in segs[1:]], segs
 
 
+def recording_vote(t):
+    """A pose vote that gives the first ``t`` frames of every span to side a, and the spans it saw."""
+    spans = []
+
+    def vote(span, refs_a, refs_b):
+        spans.append(span)
+        return t
+
+    return vote, spans
+
+
 def test_a_behaviour_that_is_one_letter_is_cut_at_both_ends():
     # walking = one long letter W (3 s at 120 fps), then an AB cycle, then walking again
     text = "W360" + "A50B50" * 4 + "W400"
@@ -150,14 +161,9 @@ def test_a_long_phase_of_a_slow_cycle_is_not_a_hold():
 def test_the_poses_place_a_held_runs_boundary():
     # the vote says where the span at the end of the held run splits: the boundary follows it
     text = "A50B50" * 6 + "A480" + "B50A50" * 6
-    runs = parse_behavior_string(text)
-    spans = []
-
-    def vote(span, refs_a, refs_b):
-        spans.append(span)
-        return 10  # the first 10 frames of the span go to side a
-
-    segs, _, _ = unit_segments(runs, ["AB"], lone_frames=360, min_segment_frames=120, vote=vote)
+    vote, spans = recording_vote(10)  # the first 10 frames of each span go to side a
+    segs, _, _ = unit_segments(parse_behavior_string(text), ["AB"], lone_frames=360, min_segment_frames=120,
+                               vote=vote)
     assert spans == [(600, 649), (1030, 1079)]  # one typical A run at each end of A480 (600..1079)
     # head: 10 frames to the cycle before; tail: 10 frames stay held, the rest to the cycle after
     assert [s.start for s in segs[1:]] == [610, 1040]
@@ -216,12 +222,7 @@ def test_a_run_two_words_share_is_split_where_the_poses_say():
     # longer, AB, claims it), and the BC behaviour's first B phase is its end
     text = "A50B50" * 6 + "A50B150" + "C50B50" * 6
     runs = parse_behavior_string(text)
-    spans = []
-
-    def vote(span, refs_a, refs_b):
-        spans.append(span)
-        return 20  # 20 frames stay with the AB unit
-
+    vote, spans = recording_vote(20)  # 20 frames stay with the AB unit
     segs, _, _ = unit_segments(runs, ["AB", "BC"], lone_frames=360, min_segment_frames=120, vote=vote)
     assert spans == [(750, 799)]  # one typical B run of the BC stretches (50) at the end of B150 (650..799)
     assert [s.start for s in segs[1:]] == [770]
