@@ -31,7 +31,8 @@ import numpy as np
 
 __all__ = ["clip_period", "with_clip_periods", "weighted_cycle"]
 
-_SEARCH_FPS = 30.0
+#: Cycles are searched on at most this many samples per second (``transitions.py`` too).
+SEARCH_FPS = 30.0
 _MAX_STARTS = 4000
 
 
@@ -66,7 +67,7 @@ def clip_period(X, fps, *, min_seconds=0.25, max_seconds=10.0, min_dip=0.1):
     """
     X = np.asarray(X, dtype=np.float64)
     n = X.shape[0]
-    step = max(1, int(round(fps / _SEARCH_FPS)))
+    step = max(1, int(round(fps / SEARCH_FPS)))
     Xs = X[::step]
     lo = max(1, int(np.ceil(min_seconds * fps / step)))
     hi = min(Xs.shape[0] // 2, int(max_seconds * fps / step))

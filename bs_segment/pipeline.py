@@ -1,6 +1,7 @@
 """The whole method: features -> density peaks -> Behavior String -> key words -> cuts,
 then (default preset) a second look at the clips with the poses themselves
-(``second_look.py``: split long clips, join steady neighbours and close behaviours) and cycles from the poses
+(``second_look.py``: split long clips, join steady neighbours and close behaviours), each
+clip's trailing transition given to the next (``transitions.py``) and cycles from the poses
 (``periods.py``).
 
 All positions are 0-based sample indices of the source motion; the report turns them
@@ -24,6 +25,7 @@ from .motion import Motion
 from .presets import resolve_params
 from .periods import with_clip_periods
 from .second_look import join_close_behaviors, join_steady_neighbors, pose_judges, split_long_clips
+from .transitions import move_transitions
 from .units import unit_segments
 
 __all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
@@ -130,6 +132,9 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         segments, behaviors = join_steady_neighbors(Xa, va, step, segments, behaviors, alpha=p["alpha"],
                                                     beta=p["beta"], block=p["block"])
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
+    if p["transition_ratio"] > 0:
+        segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"],
+                                    min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))))
     if p["cycle_rule"] == "self_similarity":
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
     cuts = [s.start for s in segments[1:]]

@@ -87,6 +87,8 @@ PARAMETERS = {
                           "whose frames are not apart and never neighbours (second_look.py)"),
     "behavior_apart": (_num(0.0, lo_open=True),
                        "second look: frames this many d_c apart (median nearest-frame distance) are different behaviours"),
+    "transition_ratio": (_num(0.0), "a clip's last frames that repeat its cycle this many times worse than its median "
+                                    "go to the next clip (transitions.py; 0: off)"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
                    "clip cycles: windows (paper: mean matched window of the key word) or self_similarity (periods.py)"),
     "bones": (_bones, "use only these joints (None: all but the root)"),
@@ -114,6 +116,7 @@ PRESETS = {
         "split_clips": False,
         "join_clips": False,
         "behavior_apart": 3.0,
+        "transition_ratio": 0.0,
         "cycle_rule": "windows",
         "bones": None,
         "block": 1024,
@@ -123,18 +126,16 @@ PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0,
     min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=3.0, min_segment_seconds=3.0,
-    split_clips=True, join_clips=True, cycle_rule="self_similarity")
+    split_clips=True, join_clips=True, transition_ratio=2.5, cycle_rule="self_similarity")
 
-#: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall of cuts on
-#: CMU 86_01 + 86_09 (``python bench/accuracy.py``; the paper preset gets 0.50/0.20) and, beside
-#: it, the share of true cuts found on three families of generated takes: seeded cyclic takes
-#: (``bs_segment.synthetic``), the same with a held, swaying pose between two behaviours, and
-#: the walk / wave / squat rigs of ``tests/binary``, and short 30 fps takes (6-8 s clips). The
-#: default scores CMU 0.80/0.80 (ARI 0.87) and finds every generated cut (48/48, 8/8, 8/8, 18/18,
-#: and 12/12 each on 15-25 s clips, plain and drifting) with no false one, and 141 of 144 on
-#: takes with a short behaviour of held poses (``synthetic.make_pose_steps_take``). A string-analysis
-#: setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8 cuts around
-#: held poses and 2 of 8 on the squat rigs: not kept.
+#: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall or cuts
+#: correct of reported on CMU 86_01 + 86_09 (``python bench/accuracy.py``; the paper preset gets
+#: 0.50/0.20) and on the generated groups of the same script (``--trials hard``: 19 takes, 59
+#: cuts; ``unseen``: 65 further seeds, 195 cuts; ``brief``: 20 takes of 3.5-4.5 s behaviours,
+#: 60 cuts). The default scores CMU 0.90/0.90 (ARI 0.87; the same with the takes resampled to 60
+#: and 30 fps), hard 59 of 59, unseen 194 of 195, brief 56 of 56 reported (of 60). A
+#: string-analysis setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8
+#: cuts around held poses and 2 of 8 on the squat rigs of ``tests/binary``: not kept.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
@@ -175,6 +176,10 @@ DEFAULT_CHANGES = {
                   "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged; "
                   "neighbouring clips apart by less than 1.5 x the smaller of their own changes are one clip "
                   "(held poses that sway: 12 false cuts fewer on 65 seeded takes, none lost)",
+    "transition_ratio": "2.5 (transitions.py): a clip's trailing frames whose poses do not come back one cycle "
+                        "earlier (2.5x the clip's median mismatch) go to the next clip; CMU 8 -> 9 of 10 (86_09 "
+                        "clap -> stand-and-clap), unseen 193 -> 194 of 195, brief 55 -> 56 of 56; CMU needs 2 to 3, "
+                        "the generated takes are the same from 1.5 to 5",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
                   "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
                   "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",

@@ -121,7 +121,8 @@ def test_a_clip_whose_local_string_falls_apart_is_still_cut_where_the_behaviour_
     # clusters of at least 25 s: the whole take is one clip; read on its own, behaviour 0
     # of this take spells a dozen letters per cycle (no key word), so the local units end
     # anywhere; the cuts are placed by where the local letters change instead
+    # (the placement itself: transitions off, which move a cut to where the blend begins)
     motion, truth = bs.make_synthetic_take(seed=2)
-    r = bs.segment(motion, min_cluster_seconds=25.0)
+    r = bs.segment(motion, min_cluster_seconds=25.0, transition_ratio=0.0)
     assert score(r, truth) == (3, 3), (r.cuts, truth.cuts)
     assert max(abs(c - t) for c, t in zip(r.cuts, truth.cuts)) <= 0.1 * motion.fps
