@@ -148,10 +148,13 @@ DEFAULT_CHANGES = {
     "min_neighbors": "20: on short or low-rate takes 1 % of the points is a handful, too few for a density "
                      "estimate; the share is raised so a point has 20 neighbours on average. CMU at 120 and 60 "
                      "fps is the same for any floor from 0 to 30; CMU resampled to 30 fps (bench --trials "
-                     "cmu-rates) finds 8 of 10 at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30; the "
-                     "generated and unseen takes are the same from 0 to 30 (and 42 generated takes resampled "
-                     "to 30 fps: 136 of 138 at 20 and at 30). An earlier default needed 30 on short 30 fps "
-                     "takes (13/15 -> 18/18 cuts found/reported); the second look made that moot",
+                     "cmu-rates) finds 9 of 10 at 20, 7 of 10 at 25 and 30 (before the transition rule: 8 of 10 "
+                     "at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30); hard and unseen takes are the "
+                     "same from 0 to 30 (42 generated takes resampled to 30 fps: 136 of 138 at 20 and at 30). "
+                     "The cost: brief takes (--trials brief, 3.5-4.5 s behaviours at 120 fps, where 1 % is 24 "
+                     "neighbours) find 56 of 60 at 20, 57 at 25, 59 at 30. Real captures at 30 fps were "
+                     "preferred to clean generated ones. An earlier default needed 30 on short 30 fps takes "
+                     "(13/15 -> 18/18 cuts found/reported); the second look made that moot",
     "center_rule": "delta: every density peak at least d_c (the kernel's reach) from any denser point is a "
                    "centre; the gamma-gap rule finds 2-3 clusters on CMU, too few to tell walking from the "
                    "behaviours between walks (0.33/0.10 with it)",

@@ -27,7 +27,10 @@ ratios from 2 to 3 and 8 at 1.5 (86_09's cut moves to 2823, just before its wind
 3.5 (only part of the clap's tail moves); the generated takes are the same from 1.5 to 5. 2.5
 is the middle of the range that CMU allows, and the least general figure here. Heads were
 not moved: 86_01's kick starts with frames that match no kick yet (its wind-up, 3304-3349),
-and the human put them with the kick.
+and the human put them with the kick. Measured and left out: adding the joint velocities to
+the mismatch (pose and velocity mismatch each over its own median, averaged), which should
+catch a slowing walk: CMU 9 of 10 only at 2.5 (7 at 1.5, 8 at 2 and 3), the generated takes
+the same; 86_01's walk -> kick does not move either.
 """
 
 from __future__ import annotations

@@ -75,7 +75,10 @@ walk); placing each cut by the clips' own cycles, either where the clip before s
 matching itself one cycle earlier or in the middle of the frames that match neither
 clip's cycle (read off CMU's ten cuts by hand: the first rule fits the human's cut at 86_09
 clap -> stand-and-clap and 86_01 jump -> walk, the second fits six others, neither fits
-all; the annotators' convention differs from cut to cut).
+all; the annotators' convention differs from cut to cut); bringing back a word that
+Algorithm 1 drops for a word holding its letters when at least 3 of its windows lie
+outside that word's stretches (a behaviour spelled with some of another's letters, as in
+a brief take's AB after ABC): no figure changed, such behaviours rarely repeat 3 windows.
 """
 
 from __future__ import annotations
