@@ -133,7 +133,7 @@ PRESETS["default"] = dict(
 #: 0.50/0.20) and on the generated groups of the same script (``--trials hard``: 19 takes, 59
 #: cuts; ``unseen``: 65 further seeds, 195 cuts; ``brief``: 20 takes of 3.5-4.5 s behaviours,
 #: 60 cuts). The default scores CMU 0.90/0.90 (ARI 0.87; the same with the takes resampled to 60
-#: and 30 fps), hard 59 of 59, unseen 194 of 195, brief 56 of 56 reported (of 60). A
+#: and 30 fps), hard 59 of 59, unseen 193 of 195, brief 60 of 60. A
 #: string-analysis setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8
 #: cuts around held poses and 2 of 8 on the squat rigs of ``tests/binary``: not kept.
 DEFAULT_CHANGES = {
@@ -151,9 +151,10 @@ DEFAULT_CHANGES = {
                      "cmu-rates) finds 9 of 10 at 20, 7 of 10 at 25 and 30 (before the transition rule: 8 of 10 "
                      "at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30); hard and unseen takes are the "
                      "same from 0 to 30 (42 generated takes resampled to 30 fps: 136 of 138 at 20 and at 30). "
-                     "The cost: brief takes (--trials brief, 3.5-4.5 s behaviours at 120 fps, where 1 % is 24 "
-                     "neighbours) find 56 of 60 at 20, 57 at 25, 59 at 30. Real captures at 30 fps were "
-                     "preferred to clean generated ones. An earlier default needed 30 on short 30 fps takes "
+                     "The cost, before the one-behaviour split of the second look: brief takes (--trials "
+                     "brief, 3.5-4.5 s behaviours at 120 fps, where 1 % is 24 neighbours) found 56 of 60 at 20, "
+                     "57 at 25, 59 at 30 (with it: 60 at 20). Real captures at 30 fps were preferred to clean "
+                     "generated ones. An earlier default needed 30 on short 30 fps takes "
                      "(13/15 -> 18/18 cuts found/reported); the second look made that moot",
     "center_rule": "delta: every density peak at least d_c (the kernel's reach) from any denser point is a "
                    "centre; the gamma-gap rule finds 2-3 clusters on CMU, too few to tell walking from the "
@@ -174,7 +175,10 @@ DEFAULT_CHANGES = {
                    "pieces are 3 d_c apart; without it CMU 0.78/0.70 (7 of 9), with it 0.80/0.80 (86_01 kick -> punch "
                    "found); takes whose clusters are forced to merge behaviours 4 -> 36 of 36; exercise routines "
                    "whose rests hold an exercise pose (8 takes, 48 cuts) 29 of 31 reported -> 46 of 48; no other "
-                   "generated take changes (12 local cuts inside long, drifting behaviours rejected)",
+                   "generated take changes (12 local cuts inside long, drifting behaviours rejected). A clip "
+                   "the local string reads as one behaviour is split at its best letter-share split when the "
+                   "pieces are apart and 15x further apart than their own change: brief takes 56 -> 60 of 60, "
+                   "unseen 194 -> 193 of 195, CMU the same",
     "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
                   "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged; "
                   "neighbouring clips apart by less than 1.5 x the smaller of their own changes are one clip "

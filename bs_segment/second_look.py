@@ -20,7 +20,13 @@ differ most (the total variation distance between the two sides' letter shares, 
 ``min_segment_seconds`` from either end) and kept only when the pieces it separates are
 apart; a rejected cut joins its right piece to the piece on its left. (The local string
 can spell one behaviour with more letters than a key word holds; its units then end
-anywhere, but its letters still change where the behaviour does.) A piece's word is the
+anywhere, but its letters still change where the behaviour does.) When the local string
+reads the whole clip as one behaviour, its single best letter-share split is tried, and
+kept only when the pieces are apart *and* at least 15 times further apart than the smaller
+of their own changes (first half against second half): a behaviour as brief as 4 s spelled
+with its neighbour's letters (brief takes: true splits 45 times), not a behaviour that
+changes as it goes (86_09's look-around: its halves 9 ``d_c`` apart, 6.3 times their own
+change; a slow drift: about 1 ``d_c``, not apart). A piece's word is the
 take's word for its frames by the paper's segment rule (the key word whose stretches
 cover at least half of it, else its most frequent letter). Each local behaviour of a
 split clip becomes a behaviour of its own; which of them is the clip's behaviour, or any
@@ -67,11 +73,14 @@ reading: routine takes 39 correct of 48 reported against 37 of 40, pose-steps ta
 -> 137 of 144); merging neighbouring clips that are not apart by the fixed yardstick
 (3 ``d_c``; 3 fewer false cuts on held poses with a slow sway, no other change, and CMU
 86_01's walk -> kick neighbours are only 3.0 apart: the ratio to the clips' own change
-replaced it); splitting a clip whose local string reads as one behaviour at its best
-letter-share split when the halves are apart (``bench/accuracy.py --trials brief``, 20
-takes of 3.5-4.5 s behaviours: 55 of 56 -> 58 of 60, but CMU 8 of 10 -> 8 of 11: 86_09's
-look-around is split, its halves 9 ``d_c`` apart, while the true cuts of the brief takes
-were 13-18 apart and walks' halves 1.1-2.8).
+replaced it).
+
+Measured, the split of a clip read as one behaviour (``bench/accuracy.py``): brief takes
+(``--trials brief``, 20 takes of 3.5-4.5 s behaviours) 56 of 60 -> 60 of 60, 30 further
+seeds (``brief-20..49``) 84 -> 89 of 90; CMU, hard and 68 further seeded takes the same;
+unseen 194 -> 193 of 195 (``sway-6@3``: the split lands in the cycle before the hold, 0.4 s
+before its window). With a ratio of 5 CMU 9 of 10 -> 9 of 11 (the
+look-around is cut); ratios 10, 15 and 20 give the figures above.
 """
 
 from __future__ import annotations
@@ -151,6 +160,31 @@ def _kept_pieces(seg, local, rows_of, apart, min_piece_frames):
     return [tuple(p) for p in kept]
 
 
+#: A clip whose local string reads as one behaviour is split at its best letter-share split
+#: only when its pieces are this many times further apart than the smaller of their own
+#: changes (see :func:`_one_split`).
+ONE_SPLIT_RATIO = 15.0
+
+
+def _one_split(Xa, va, seg, local, rows_of, apart, min_piece_frames, *, alpha, beta, block):
+    """Pieces of a clip the local reading spells as one behaviour, or [] (see the module docstring)."""
+    labels = np.asarray(local.labels)
+    if labels.max(initial=0) < 1:
+        return []
+    t = _best_split(labels, min_piece_frames)
+    if t is None:
+        return []
+    c = seg.start + t
+    ra, rb = np.asarray(rows_of(seg.start, c - 1)), np.asarray(rows_of(c, seg.end))
+    if not apart(ra, rb):
+        return []
+    kw = dict(alpha=alpha, beta=beta, block=block, max_query=500, max_reference=2000)
+    own = min(_own_change(Xa, va, ra, **kw), _own_change(Xa, va, rb, **kw))
+    if clips_apart(Xa, va, ra, rb, **kw) < ONE_SPLIT_RATIO * own:
+        return []
+    return [(seg.start, c - 1, 0), (c, seg.end, 1)]
+
+
 def _piece_word(reading, start, end):
     """The take's word for frames ``start..end``: the key word whose stretches cover at least
     half of them (the most, if several), else the most frequent letter."""
@@ -216,8 +250,12 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
                 local = read_local(seg.start, seg.end)
             except MotionError:
                 local = None
-        kept = (_kept_pieces(seg, local, rows_of, apart, min_piece_frames)
-                if local is not None and len(local.segments) > 1 else [])
+        kept = []
+        if local is not None and len(local.segments) > 1:
+            kept = _kept_pieces(seg, local, rows_of, apart, min_piece_frames)
+        elif local is not None:
+            kept = _one_split(Xa, va, seg, local, rows_of, apart, min_piece_frames,
+                              alpha=alpha, beta=beta, block=block)
         if len(kept) < 2:
             pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
             continue

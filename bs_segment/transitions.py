@@ -16,7 +16,8 @@ least ``min_keep_frames`` (the shortest clip); the last clip of a take keeps its
 into, the convention of the CMU annotators where the two differ (86_09's clap ends when
 the clapping stops, 2830, not when the next behaviour starts, 2944).
 
-Measured (``bench/accuracy.py``, ratio 2.5): CMU 86_01 + 86_09 8 -> 9 of 10 (86_09 clap ->
+Measured (``bench/accuracy.py``, ratio 2.5, before the second look split clips it reads as one
+behaviour): CMU 86_01 + 86_09 8 -> 9 of 10 (86_09 clap ->
 stand-and-clap 2945 -> 2835, inside 2825-2880; 86_01's walk -> kick stays at 3304, after
 3250: its standing pause is too short to fail the walk's cycle by that much), the same at 60
 and 30 fps; unseen 193 -> 194 of 195, brief 55 of 56 -> 56 of 56, hard and plain synthetic

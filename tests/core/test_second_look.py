@@ -126,3 +126,38 @@ def test_a_clip_whose_local_string_falls_apart_is_still_cut_where_the_behaviour_
     r = bs.segment(motion, min_cluster_seconds=25.0, transition_ratio=0.0)
     assert score(r, truth) == (3, 3), (r.cuts, truth.cuts)
     assert max(abs(c - t) for c, t in zip(r.cuts, truth.cuts)) <= 0.1 * motion.fps
+
+
+@pytest.mark.parametrize("seed", [1, 5, 7])
+def test_a_brief_behaviour_spelled_with_its_neighbours_letters_is_split(seed, monkeypatch):
+    # 3.5-4.5 s behaviours: the local string of a clip holding two of them reads one
+    # behaviour (a word needs three windows); the best letter-share split is far apart,
+    # many times more than either piece changes inside itself
+    import bs_segment.second_look as sl
+
+    motion, truth = bs.make_synthetic_take(seed=seed, clip_seconds=(3.5, 4.5))
+    assert score(bs.segment(motion), truth) == (3, 3)
+    monkeypatch.setattr(sl, "ONE_SPLIT_RATIO", float("inf"))  # no such split
+    assert score(bs.segment(motion), truth)[0] < 3
+
+
+def test_a_behaviour_that_changes_as_it_goes_is_not_split_by_letter_shares(monkeypatch):
+    # a 10 s sweep from one pose to another (with a small tremor) between two cycles: its
+    # later part is a clip whose halves are apart, but no further than each changes inside
+    import bs_segment.second_look as sl
+
+    fps = 120.0
+    rng = np.random.default_rng(0)
+    t = np.arange(int(10 * fps)) / fps
+    cyc = 0.5 * np.sin(2 * np.pi * t[:, None] + rng.uniform(0, 2 * np.pi, 8)) + rng.normal(0, 0.005, (t.size, 8))
+    rng = np.random.default_rng(10)
+    p = rng.normal(0, 0.5, 8)
+    q = p + rng.normal(0, 1.0, 8)
+    w = np.linspace(0, 1, t.size)[:, None]
+    sweep = ((1 - w) * p + w * q + 0.05 * np.sin(2 * np.pi * t[:, None] / 0.7) * rng.normal(0, 1, 8)
+             + rng.normal(0, 0.005, (t.size, 8)))
+    X = np.vstack([cyc, sweep, cyc])
+    inside = lambda cuts: [c for c in cuts if 1700 <= c <= 2300]  # the sweep's second half
+    assert inside(bs.segment(X, fps=fps).cuts) == []
+    monkeypatch.setattr(sl, "ONE_SPLIT_RATIO", 1.0)
+    assert len(inside(bs.segment(X, fps=fps).cuts)) == 1
