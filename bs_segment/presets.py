@@ -141,9 +141,9 @@ DEFAULT_CHANGES = {
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
                 "on CMU raw Euler angles score the same",
     "analysis_fps": "at most 120 fps (CMU's rate; slower sources are analysed at their own rate): 30 fps is 16x "
-                    "cheaper (use it for hour-long takes) and finds 8 of 10 on CMU too, but 58 of 59 hard generated "
-                    "cuts and 190 of 198 reported on the unseen takes (120 fps: 59 of 59, 193 of 195); 60 fps: CMU "
-                    "8 of 10, hard 56 of 59",
+                    "cheaper (use it for hour-long takes) and finds 9 of 10 on CMU and 59 of 59 hard generated "
+                    "cuts too, but 191 of 199 reported on the unseen takes (120 fps: 193 of 195); 60 fps: CMU "
+                    "9 of 10, hard 59 of 59",
     "beta": "0: the speed term of Eq. 2 lowered CMU P/R wherever it was tried (e.g. 0.80/0.80 -> 0.67/0.60)",
     "min_neighbors": "20: on short or low-rate takes 1 % of the points is a handful, too few for a density "
                      "estimate; the share is raised so a point has 20 neighbours on average. CMU at 120 and 60 "
