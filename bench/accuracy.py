@@ -193,9 +193,26 @@ BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
 _KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief")
 
 
+def parse_generated(name: str):
+    """``(kind, seed, degrees)`` of a generated trial name (``sway-3@2``: degrees 2; ``squat``
+    has no seed), or None when the name is not one."""
+    kind, _, rest = name.partition("-")
+    seed, _, degrees = rest.partition("@")
+    if kind == "squat":
+        return (kind, None, None) if rest == "" else None
+    if not (kind == "synth" or kind in _KINDS) or not seed.isdigit():
+        return None
+    if degrees == "":
+        return kind, int(seed), None
+    if kind == "sway" and degrees.replace(".", "", 1).isdigit():
+        return kind, int(seed), float(degrees)
+    return None
+
+
 def load_hard_trial(name: str, group: str = "hard") -> Trial:
-    kind, _, seed = name.partition("-")
-    seed, _, degrees = seed.partition("@")
+    kind, seed, degrees = parse_generated(name)
+    if kind == "plain":  # the plain synthetic take, in another group
+        return replace(load_synthetic_trial(seed), name=name, group=group)
     if kind == "held":
         motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed))
         note = f"make_held_pose_take(seed={seed})"
@@ -203,12 +220,9 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
         motion, truth = bs.synthetic.make_squat_take()
         note = "make_squat_take() at 30 fps"
     elif kind == "sway":
-        deg = float(degrees) if degrees else 2.0
+        deg = 2.0 if degrees is None else degrees
         motion, truth = bs.synthetic.make_held_pose_take(seed=int(seed), sway_deg=deg)
         note = f"make_held_pose_take(seed={seed}, sway_deg={deg:g})"
-    elif kind == "plain":
-        motion, truth = bs.make_synthetic_take(seed=int(seed))
-        note = f"make_synthetic_take(seed={seed})"
     elif kind == "brief":
         motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(3.5, 4.5))
         note = f"make_synthetic_take(seed={seed}, clip_seconds=(3.5, 4.5))"
@@ -554,17 +568,6 @@ def parse_list(text, allowed=None, what="item"):
     return items
 
 
-def _is_generated(name):
-    kind, _, rest = name.partition("-")
-    seed, _, deg = rest.partition("@")
-    if kind == "synth" or kind in _KINDS:
-        if kind == "squat":
-            return rest == ""
-        ok_deg = deg == "" or (kind == "sway" and deg.replace(".", "", 1).isdigit())
-        return seed.isdigit() and ok_deg
-    return False
-
-
 def expand_trials(items):
     out = []
     for it in items:
@@ -580,7 +583,7 @@ def expand_trials(items):
             out += list(UNSEEN_TRIALS)
         elif it == "brief":
             out += list(BRIEF_TRIALS)
-        elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or _is_generated(it):
+        elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or parse_generated(it) is not None:
             out.append(it)
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "

@@ -93,13 +93,20 @@ def clip_period(X, fps, *, min_seconds=0.25, max_seconds=10.0, min_dip=0.1):
     return float(fine[int(np.argmin(Df))])
 
 
-def with_clip_periods(X, fps, segments, behaviors):
+def with_clip_periods(X, fps, segments, behaviors, *, known=None):
     """``segments`` and ``behaviors`` with cycles from :func:`clip_period`.
 
     A behaviour's cycle is the mean of its clips' cycles weighted by clip length (clips
-    without a cycle left out; None when none has one).
+    without a cycle left out; None when none has one). ``known`` maps ``(start, end)`` to the
+    cycle of a clip measured already (``transitions.move_transitions`` fills it).
     """
-    segs = [replace(s, cycle_frames=clip_period(X[s.start:s.end + 1], fps)) for s in segments]
+    known = known or {}
+
+    def cycle(s):
+        key = (s.start, s.end)
+        return known[key] if key in known else clip_period(X[s.start:s.end + 1], fps)
+
+    segs = [replace(s, cycle_frames=cycle(s)) for s in segments]
     return segs, [replace(b, cycle_frames=weighted_cycle(segs, b.clips)) for b in behaviors]
 
 

@@ -132,11 +132,13 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         segments, behaviors = join_steady_neighbors(Xa, va, step, segments, behaviors, alpha=p["alpha"],
                                                     beta=p["beta"], block=p["block"])
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
+    measured = {}  # clip (start, end) -> cycle, measured once for the transitions and the cycles
     if p["transition_ratio"] > 0:
         segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"],
-                                    min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))))
+                                    min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
+                                    periods=measured)
     if p["cycle_rule"] == "self_similarity":
-        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
+        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=measured)
     cuts = [s.start for s in segments[1:]]
     kws = key_word_cycles(words, stretches)
     t3 = time.perf_counter()

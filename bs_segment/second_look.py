@@ -98,6 +98,8 @@ __all__ = ["split_long_clips", "join_close_behaviors", "join_steady_neighbors", 
 
 _MAX_QUERY = 2000
 _MAX_REFERENCE = 8000
+#: Caps for the many comparisons of whole clips and behaviours (joins, own changes).
+_COARSE = dict(max_query=500, max_reference=2000)
 
 
 def _spaced(n, limit):
@@ -166,7 +168,7 @@ def _kept_pieces(seg, local, rows_of, apart, min_piece_frames):
 ONE_SPLIT_RATIO = 15.0
 
 
-def _one_split(Xa, va, seg, local, rows_of, apart, min_piece_frames, *, alpha, beta, block):
+def _one_split(Xa, va, seg, local, rows_of, distance, min_distance, min_piece_frames, *, alpha, beta, block):
     """Pieces of a clip the local reading spells as one behaviour, or [] (see the module docstring)."""
     labels = np.asarray(local.labels)
     if labels.max(initial=0) < 1:
@@ -176,11 +178,11 @@ def _one_split(Xa, va, seg, local, rows_of, apart, min_piece_frames, *, alpha, b
         return []
     c = seg.start + t
     ra, rb = np.asarray(rows_of(seg.start, c - 1)), np.asarray(rows_of(c, seg.end))
-    if not apart(ra, rb):
+    d = distance(ra, rb)
+    if d < min_distance:
         return []
-    kw = dict(alpha=alpha, beta=beta, block=block, max_query=500, max_reference=2000)
-    own = min(_own_change(Xa, va, ra, **kw), _own_change(Xa, va, rb, **kw))
-    if clips_apart(Xa, va, ra, rb, **kw) < ONE_SPLIT_RATIO * own:
+    kw = dict(alpha=alpha, beta=beta, block=block, **_COARSE)
+    if d < ONE_SPLIT_RATIO * min(_own_change(Xa, va, ra, **kw), _own_change(Xa, va, rb, **kw)):
         return []
     return [(seg.start, c - 1, 0), (c, seg.end, 1)]
 
@@ -236,8 +238,11 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
     """
     rows_of = _rows_of(step, Xa.shape[0])
 
+    def distance(ra, rb):
+        return clips_apart(Xa, va, ra, rb, alpha=alpha, beta=beta, block=block)
+
     def apart(ra, rb):
-        return clips_apart(Xa, va, ra, rb, alpha=alpha, beta=beta, block=block) >= min_apart * d_c
+        return distance(ra, rb) >= min_apart * d_c
 
     pieces = []  # (start, end, behaviour key, clip index)
     split_clips = set()
@@ -254,7 +259,7 @@ def split_long_clips(Xa, va, step, reading, *, d_c, alpha, beta, min_apart, min_
         if local is not None and len(local.segments) > 1:
             kept = _kept_pieces(seg, local, rows_of, apart, min_piece_frames)
         elif local is not None:
-            kept = _one_split(Xa, va, seg, local, rows_of, apart, min_piece_frames,
+            kept = _one_split(Xa, va, seg, local, rows_of, distance, min_apart * d_c, min_piece_frames,
                               alpha=alpha, beta=beta, block=block)
         if len(kept) < 2:
             pieces.append((seg.start, seg.end, ("take", seg.behavior), ci))
@@ -310,8 +315,7 @@ def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta,
         for b in behaviors[i + 1:]:
             if frozenset((a.id, b.id)) in touching:
                 continue
-            d = clips_apart(Xa, va, pooled[a.id], pooled[b.id], alpha=alpha, beta=beta, block=block,
-                            max_query=500, max_reference=2000)
+            d = clips_apart(Xa, va, pooled[a.id], pooled[b.id], alpha=alpha, beta=beta, block=block, **_COARSE)
             if d < min_apart * d_c:
                 pairs.append((d, a.id, b.id))
     if not pairs:
@@ -324,14 +328,22 @@ def join_close_behaviors(Xa, va, step, segments, behaviors, *, d_c, alpha, beta,
         merged = ga | gb
         for k in merged:
             group[k] = merged
+    return _renumbered(segments, lambda s: min(group[s.behavior]))
+
+
+def _renumbered(segments, key, words=None):
+    """Segments with behaviour ids ``0, 1, ...`` by first appearance of ``key(segment)``, and
+    their behaviours: the word ``words[key]`` (default: the first clip's) and the clips'
+    length-weighted cycle."""
     ids = {}
     for s in segments:
-        ids.setdefault(min(group[s.behavior]), len(ids))
-    new = [replace(s, behavior=ids[min(group[s.behavior])]) for s in segments]
+        ids.setdefault(key(s), len(ids))
+    new = [replace(s, behavior=ids[key(s)]) for s in segments]
     out = []
-    for bid in range(len(ids)):
+    for k, bid in ids.items():
         clips = tuple(i for i, s in enumerate(new) if s.behavior == bid)
-        out.append(Behavior(bid, new[clips[0]].word, clips, weighted_cycle(new, clips)))
+        word = words[k] if words is not None else new[clips[0]].word
+        out.append(Behavior(bid, word, clips, weighted_cycle(new, clips)))
     return new, out
 
 
@@ -368,7 +380,7 @@ def join_steady_neighbors(Xa, va, step, segments, behaviors, *, alpha, beta, rat
     if len(segments) < 2:
         return segments, behaviors
     rows_of = _rows_of(step, Xa.shape[0])
-    kw = dict(alpha=alpha, beta=beta, block=block, max_query=500, max_reference=2000)
+    kw = dict(alpha=alpha, beta=beta, block=block, **_COARSE)
     segs = list(segments)
     changed = False
     own, apart = {}, {}  # by (start, end) of the clips: unchanged clips are not measured again
@@ -398,17 +410,8 @@ def join_steady_neighbors(Xa, va, step, segments, behaviors, *, alpha, beta, rat
         changed = True
     if not changed:
         return segments, behaviors
-    # renumber behaviours in order of first appearance, keeping each one's word
-    old = {b.id: b for b in behaviors}
-    ids = {}
-    for sg in segs:
-        ids.setdefault(sg.behavior, len(ids))
-    new = [replace(sg, behavior=ids[sg.behavior]) for sg in segs]
-    out = []
-    for ob, nb in ids.items():
-        clips = tuple(i for i, sg in enumerate(new) if sg.behavior == nb)
-        out.append(Behavior(nb, old[ob].word if ob in old else new[clips[0]].word, clips, weighted_cycle(new, clips)))
-    return new, out
+    # ids in order of first appearance; each behaviour keeps its word
+    return _renumbered(segs, lambda s: s.behavior, {b.id: b.word for b in behaviors})
 
 
 def pose_judges(Xa, va, step, *, alpha, beta, block=1024):

@@ -50,10 +50,8 @@ def transition_start(X, fps, cycle_frames, *, ratio, min_keep_frames):
 
     Parameters
     ----------
-    X : ndarray of shape (n_frames, n_features)
-        The clip's pose features at the source rate.
-    fps : float
-        Source frame rate.
+    X, fps
+        The clip's pose rows at the source rate and that rate, as for ``periods.clip_period``.
     cycle_frames : float
         The clip's cycle in frames.
     ratio : float
@@ -86,11 +84,13 @@ def transition_start(X, fps, cycle_frames, *, ratio, min_keep_frames):
     return start if start >= min_keep_frames else None
 
 
-def move_transitions(X, fps, segments, *, ratio, min_keep_frames):
+def move_transitions(X, fps, segments, *, ratio, min_keep_frames, periods=None):
     """``segments`` with each clip's trailing transition given to the clip after it.
 
     ``X`` holds the take's pose rows at the source rate; cycles come from
-    ``periods.clip_period`` of each clip as it is. Returns the input list when nothing moves.
+    ``periods.clip_period`` of each clip as it is. Each cycle measured goes into ``periods``
+    (a dict, ``(start, end)`` -> cycle) when given, for ``periods.with_clip_periods`` to reuse.
+    Returns the input list when nothing moves.
     """
     if ratio <= 0 or len(segments) < 2:
         return segments
@@ -98,10 +98,13 @@ def move_transitions(X, fps, segments, *, ratio, min_keep_frames):
     moved = False
     for i in range(len(out) - 1):
         sg = out[i]
-        cycle = clip_period(X[sg.start:sg.end + 1], fps)
+        clip = X[sg.start:sg.end + 1]
+        cycle = clip_period(clip, fps)
+        if periods is not None:
+            periods[sg.start, sg.end] = cycle
         if cycle is None:
             continue
-        start = transition_start(X[sg.start:sg.end + 1], fps, cycle, ratio=ratio, min_keep_frames=min_keep_frames)
+        start = transition_start(clip, fps, cycle, ratio=ratio, min_keep_frames=min_keep_frames)
         if start is None:
             continue
         out[i] = replace(sg, end=sg.start + start - 1)

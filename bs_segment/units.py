@@ -185,7 +185,7 @@ def _shared_boundaries(runs, owner, stretches, held, vote=None):
             if not (0 <= q < n) or q in held:
                 continue
             word = owner[q]
-            if word is None or len(word) < 2 or run.letter not in word or frozenset(word) == frozenset(owner[r]):
+            if len(word) < 2 or run.letter not in word or frozenset(word) == frozenset(owner[r]):
                 continue
             if not is_held and runs[q].letter in owner[r]:
                 continue  # both sides spell each other's letter: no side to prefer
@@ -253,15 +253,19 @@ def _merge_short(pieces, min_len, nearer):
         lo, hi = min(j, k), max(j, k)
         pieces[lo] = [pieces[lo][0], pieces[hi][1], pieces[j][2], pieces[j][3]]
         del pieces[hi]
-        # the merge may have joined two same-behaviour neighbours
-        merged = [pieces[0]]
-        for p in pieces[1:]:
-            if p[2] == merged[-1][2]:
-                merged[-1] = [merged[-1][0], p[1], p[2], p[3]]
-            else:
-                merged.append(p)
-        pieces = merged
+        pieces = _join_same(pieces)  # the merge may have joined two same-behaviour neighbours
     return pieces
+
+
+def _join_same(pieces):
+    """Neighbouring pieces ``[start, end, key, word]`` of the same behaviour (key) as one."""
+    out = []
+    for q in pieces:
+        if out and q[2] == out[-1][2]:
+            out[-1][1] = q[1]
+        else:
+            out.append(list(q))
+    return out
 
 
 def _group_short(pieces, min_len, vote, nearer):
@@ -298,27 +302,14 @@ def _group_short(pieces, min_len, vote, nearer):
         else:
             out.extend(list(g) for g in grp)
         i = j + 1
-    # same-behaviour neighbours become one piece
-    merged = [out[0]]
-    for q in out[1:]:
-        if q[2] == merged[-1][2]:
-            merged[-1][1] = q[1]
-        else:
-            merged.append(q)
-    return merged
+    return _join_same(out)
 
 
 def unit_segments(runs, words, *, lone_frames, min_segment_frames, nearer=None, vote=None):
     """Segments and behaviours from units (see module docstring); returns (segments, behaviors, stretches)."""
     owner, stretches, held = _claim(runs, words, lone_frames)
     runs, owner = _shared_boundaries(runs, owner, stretches, held, vote=vote)
-    pieces = []  # [start, end, key]
-    for run, key in zip(runs, owner):
-        k = frozenset(key)
-        if pieces and pieces[-1][2] == k:
-            pieces[-1][1] = run.end
-        else:
-            pieces.append([run.start, run.end, k, key])
+    pieces = _join_same([[run.start, run.end, frozenset(key), key] for run, key in zip(runs, owner)])
     pieces = _merge_short(_group_short(pieces, min_segment_frames, vote, nearer), min_segment_frames, nearer)
     ids, segments = {}, []
     for s, e, key, word in pieces:
