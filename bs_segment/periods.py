@@ -29,7 +29,7 @@ from dataclasses import replace
 
 import numpy as np
 
-__all__ = ["clip_period", "with_clip_periods", "weighted_cycle"]
+__all__ = ["clip_period", "with_clip_periods", "known_clip_period", "weighted_cycle"]
 
 #: Cycles are searched on at most this many samples per second (``transitions.py`` too).
 SEARCH_FPS = 30.0
@@ -100,14 +100,17 @@ def with_clip_periods(X, fps, segments, behaviors, *, known=None):
     without a cycle left out; None when none has one). ``known`` maps ``(start, end)`` to the
     cycle of a clip measured already (``transitions.move_transitions`` fills it).
     """
-    known = known or {}
-
-    def cycle(s):
-        key = (s.start, s.end)
-        return known[key] if key in known else clip_period(X[s.start:s.end + 1], fps)
-
-    segs = [replace(s, cycle_frames=cycle(s)) for s in segments]
+    known = {} if known is None else known
+    segs = [replace(s, cycle_frames=known_clip_period(X, fps, s, known)) for s in segments]
     return segs, [replace(b, cycle_frames=weighted_cycle(segs, b.clips)) for b in behaviors]
+
+
+def known_clip_period(X, fps, segment, known):
+    """:func:`clip_period` of ``segment``'s rows of ``X``, looked up in and added to ``known``."""
+    key = (segment.start, segment.end)
+    if key not in known:
+        known[key] = clip_period(X[segment.start:segment.end + 1], fps)
+    return known[key]
 
 
 def weighted_cycle(segments, clips):

@@ -1,8 +1,9 @@
 """The whole method: features -> density peaks -> Behavior String -> key words -> cuts,
 then (default preset) a second look at the clips with the poses themselves
 (``second_look.py``: split long clips, join steady neighbours and close behaviours), each
-clip's trailing transition given to the next (``transitions.py``) and cycles from the poses
-(``periods.py``).
+clip's trailing transition given to the next (``transitions.py``), each turn of the root
+beside a cut given to the travelling clip (``turns.py``; the root's channels, which the pose
+leaves out) and cycles from the poses (``periods.py``).
 
 All positions are 0-based sample indices of the source motion; the report turns them
 into source frame numbers.
@@ -23,9 +24,10 @@ from .features import analysis_step, pose_features, speed
 from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
-from .periods import with_clip_periods
+from .periods import known_clip_period, with_clip_periods
 from .second_look import join_close_behaviors, join_steady_neighbors, pose_judges, split_long_clips
 from .transitions import move_transitions
+from .turns import give_turns_to_travel
 from .units import unit_segments
 
 __all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
@@ -137,6 +139,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"],
                                     min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
                                     periods=measured)
+    if p["turn_rate"] > 0:
+        segments = give_turns_to_travel(motion, segments, min_rate=p["turn_rate"],
+                                        min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
+                                        cycles=lambda sg: known_clip_period(X, motion.fps, sg, measured))
     if p["cycle_rule"] == "self_similarity":
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=measured)
     cuts = [s.start for s in segments[1:]]

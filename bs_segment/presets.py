@@ -89,6 +89,8 @@ PARAMETERS = {
                        "second look: frames this many d_c apart (median nearest-frame distance) are different behaviours"),
     "transition_ratio": (_num(0.0), "a clip's last frames that repeat its cycle this many times worse than its median "
                                     "go to the next clip (transitions.py; 0: off)"),
+    "turn_rate": (_num(0.0), "a root turning faster than this many degrees per second beside a cut goes with the "
+                             "travelling clip (turns.py; 0: off)"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
                    "clip cycles: windows (paper: mean matched window of the key word) or self_similarity (periods.py)"),
     "bones": (_bones, "use only these joints (None: all but the root)"),
@@ -117,6 +119,7 @@ PRESETS = {
         "join_clips": False,
         "behavior_apart": 3.0,
         "transition_ratio": 0.0,
+        "turn_rate": 0.0,
         "cycle_rule": "windows",
         "bones": None,
         "block": 1024,
@@ -126,14 +129,16 @@ PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0,
     min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=3.0, min_segment_seconds=3.0,
-    split_clips=True, join_clips=True, transition_ratio=2.5, cycle_rule="self_similarity")
+    split_clips=True, join_clips=True, transition_ratio=2.5, turn_rate=30.0,
+    cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall or cuts
 #: correct of reported on CMU 86_01 + 86_09 (``python bench/accuracy.py``; the paper preset gets
 #: 0.50/0.20) and on the generated groups of the same script (``--trials hard``: 19 takes, 59
 #: cuts; ``unseen``: 65 further seeds, 195 cuts; ``brief``: 20 takes of 3.5-4.5 s behaviours,
-#: 60 cuts). The default scores CMU 0.90/0.90 (ARI 0.87; the same with the takes resampled to 60
-#: and 30 fps), hard 59 of 59, unseen 193 of 195, brief 60 of 60. A
+#: 60 cuts; ``turns``: 10 walks turning round beside a behaviour done standing, 20 cuts). The
+#: default scores CMU 1.00/1.00 (10 of 10, ARI 0.91; the same with the takes resampled to 60 and
+#: 30 fps), hard 59 of 59, unseen 193 of 195, brief 60 of 60, turns 20 of 20. A
 #: string-analysis setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8
 #: cuts around held poses and 2 of 8 on the squat rigs of ``tests/binary``: not kept.
 DEFAULT_CHANGES = {
@@ -187,6 +192,11 @@ DEFAULT_CHANGES = {
                         "earlier (2.5x the clip's median mismatch) go to the next clip; CMU 8 -> 9 of 10 (86_09 "
                         "clap -> stand-and-clap), unseen 193 -> 194 of 195, brief 55 -> 56 of 56; CMU needs 2 to 3, "
                         "the generated takes are the same from 1.5 to 5",
+    "turn_rate": "30 degrees per second (turns.py): a turn of the root beside a cut between a travelling clip "
+                 "and one that stands goes with the travelling clip (within half its cycle); CMU 9 -> 10 of 10 "
+                 "(86_01 walk -> kick 3303 -> 3217; every walk of both takes turns where it meets another "
+                 "behaviour), the same at 60 and 30 fps and for rates from 15 to 45; the generated groups have "
+                 "no turns and are unchanged, turn takes 0 -> 20 of 20",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
                   "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
                   "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",

@@ -19,7 +19,7 @@ import numpy as np
 from .motion import Joint, Motion
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
-           "make_pose_steps_take", "make_routine_take",
+           "make_pose_steps_take", "make_routine_take", "make_turn_take",
            "cmu_like_motion"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
@@ -272,3 +272,51 @@ def make_routine_take(*, seed=0, rest_jitter_deg=0.5, window_s=0.5):
     truth.names[1] = "rest"
     truth.periods[1] = None
     return cmu_like_motion(v, motion.fps, motion.frame_start, f"routine-seed{seed}"), truth
+
+
+def make_turn_take(*, seed=0, turn_degrees=180.0, turn_s=1.5, approach_s=0.75, lead_s=0.5, speed=10.0,
+                   sway_deg=6.0, window_s=0.3, fps=120.0):
+    """A walk that turns round before it stops, a behaviour done standing, and the walk again,
+    starting with a turn (``A, B, A``, 10 s each, the root facing along its travel).
+
+    The first walk's turn (``turn_degrees`` over ``turn_s``) ends ``approach_s`` before its
+    poses change to B's: the true cut is the turn's end (the steps after it lead into B). The
+    second walk's turn starts ``lead_s`` before its poses do: the true cut is the turn's
+    start. So a cut by the poses alone is ``approach_s`` late at the first and ``lead_s`` late
+at the second. The root
+    travels at ``speed`` units per second (half of it while turning), stands during B, sways
+    its heading by ``sway_deg`` at the walk's cycle, and has Y up, like CMU. Windows are the
+    true cuts +- ``window_s``.
+    """
+    motion, base = make_synthetic_take(seed=seed, sequence=[0, 1, 0], clip_seconds=(10.0, 10.0), fps=fps)
+    fps = motion.fps
+    n = motion.n_frames
+    pose_a, pose_b = base.cuts
+    turn = int(round(turn_s * fps))
+    end1 = pose_a - int(round(approach_s * fps))  # first frame after the first turn
+    start2 = pose_b - int(round(lead_s * fps))  # first frame of the second turn
+    rate = np.zeros(n)
+    rate[end1 - turn:end1] = turn_degrees / turn
+    rate[start2:start2 + turn] = turn_degrees / turn
+    walking = np.ones(n, dtype=bool)
+    walking[end1 + int(round(approach_s * fps)):start2] = False  # B's frames stand
+    walking[pose_a:pose_b] = False
+    walking[start2:] = True
+    heading = np.cumsum(rate)
+    t = np.arange(n) / fps
+    sway = sway_deg * np.sin(2 * np.pi * t / (base.periods[0] / fps))
+    step = np.where(walking, speed / fps, 0.0) * np.where(rate > 0, 0.5, 1.0)
+    h = np.radians(heading)
+    v = motion.values.copy()
+    v[:, 0] = np.cumsum(step * np.sin(h))
+    v[:, 2] = np.cumsum(step * np.cos(h))
+    v[:, 1] = 17.0
+    v[:, 3:6] = 0.0
+    v[:, 4] = heading + np.where(walking, sway, 0.0)
+    cuts = [end1, start2]
+    win = int(round(window_s * fps))
+    labels = np.zeros(n, dtype=int)
+    labels[end1:start2] = 1
+    truth = SyntheticTruth(cuts=cuts, windows=[(c - win, c + win) for c in cuts], behaviors=[0, 1, 0],
+                           names=["walk", "standing behaviour"], periods=list(base.periods), labels=labels)
+    return cmu_like_motion(v, fps, motion.frame_start, f"turn-seed{seed}"), truth
