@@ -94,7 +94,8 @@ def _sample(fc, frames):
 
 
 def read_motion(source, *, bones=None):
-    """Read the rotations of every keyed pose bone of ``source`` into a Motion.
+    """Read the rotations of every keyed pose bone of ``source``, and the location of a keyed
+    root bone (its travel over the floor, for ``bs_segment.turns``), into a Motion.
 
     ``bones``: None or a list of bone names to keep (unknown names raise ReadError).
     Missing channels of a keyed bone keep the pose bone's current (constant) value.
@@ -145,6 +146,18 @@ def read_motion(source, *, bones=None):
         joints.append(Joint(pbone.name, kind, tuple(range(first, first + size)),
                             order=order, is_root=pbone.parent is None))
         used.append(pbone.name)
+        if pbone.parent is None:  # the root's travel (never a pose feature; bs_segment/turns.py reads it)
+            path = f'pose.bones["{_escape(pbone.name)}"].location'
+            curves = [by_path.get((path, i)) for i in range(3)]
+            if any(curves):
+                block = np.empty((n, 3), dtype=np.float64)
+                for i, fc in enumerate(curves):
+                    block[:, i] = _sample(fc, frames) if fc is not None else pbone.location[i]
+                first = sum(c.shape[1] for c in columns)
+                columns.append(block)
+                names.extend(pbone.name + s for s in (".lx", ".ly", ".lz"))
+                joints.append(Joint(pbone.name + ".location", "translation", tuple(range(first, first + 3)),
+                                    is_root=True))
 
     if not joints:
         raise ReadError(f"Action '{source.action.name}' has no rotation F-curves for the bones of '{obj.name}'")

@@ -47,12 +47,13 @@ def _euler_to_quat(deg, order_axes):
     return out
 
 
-def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='LINEAR'):
+def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='LINEAR', root_travel=False):
     """An armature whose action holds ``motion``'s joint rotations.
 
     ``mode``: "euler" (XYZ bones, only the motion's axes keyed), "quaternion", "axis_angle".
     ``step``: key every ``step``-th frame (1 = every frame, the foreach_get path).
-    The root bone has no parent and carries the root rotation and location.
+    The root bone has no parent and carries the root rotation and location: the location
+    rises along one axis, or with ``root_travel`` it is the motion's root translation.
     """
     scene = bpy.context.scene
     scene.render.fps = FPS
@@ -111,6 +112,14 @@ def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='L
             fc.keyframe_points.foreach_set("interpolation",
                                            np.full(len(keep), 1 if interpolation == 'LINEAR' else 2, np.int32))
             fc.update()
+    if root_travel:
+        trans = next(j for j in motion.joints if j.is_root and j.kind == "translation")
+        for index, col in enumerate(trans.channels):
+            fc = _new_fcurve(obj, action, f'pose.bones["{joints[0].name}"].location', index, joints[0].name)
+            fc.keyframe_points.add(len(keep))
+            fc.keyframe_points.foreach_set("co", np.column_stack([frames[keep], motion.values[keep, col]]).ravel())
+            fc.update()
+        return obj, action
     loc = _new_fcurve(obj, action, f'pose.bones["{joints[0].name}"].location', 1, joints[0].name)
     loc.keyframe_points.add(2)
     loc.keyframe_points.foreach_set("co", [frames[0], 0.0, frames[-1], 3.0])

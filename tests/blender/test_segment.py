@@ -161,3 +161,22 @@ def test_bone_keyed_in_another_rotation_mode_is_skipped_and_named(fresh, ext, tr
         s.split()[0] for s in outcome.info["skipped"]]
     assert "1 bone(s) skipped: lfemur" in outcome.message()
     assert len(outcome.summary["cuts"]) == len(truth.cuts)
+
+
+def test_a_walk_turning_round_is_cut_at_its_turn_as_in_the_core(fresh):
+    """The root bone's location is read with its rotation: a walk that turns round before it
+    stops ends with its turn (bs_segment/turns.py), in Blender as on the motion itself."""
+    import bs_segment as bs
+    from bs_segment.synthetic import make_turn_take
+    bpy = fresh
+    motion, truth = make_turn_take(seed=2, fps=float(su.FPS))
+    su.build_rig(bpy, motion, root_travel=True)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    got = sorted(m.frame for m in su.own_markers(bpy.context.scene.timeline_markers))
+    core = bs.segment(motion).cuts
+    assert got == [c + su.FRAME_START for c in core]
+    _cuts, windows = su.expected_frames(truth)
+    assert len(got) == len(windows) and all(lo <= f <= hi for f, (lo, hi) in zip(got, windows)), (got, windows)
+    # without the root's travel the same poses give later cuts, outside the windows
+    assert any(not lo <= c + su.FRAME_START <= hi for c, (lo, hi) in zip(bs.segment(motion, turn_rate=0.0).cuts,
+                                                                             windows))
