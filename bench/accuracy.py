@@ -26,7 +26,8 @@ message when absent), ``synth-<seed>`` (``bs_segment.synthetic.make_synthetic_ta
 hard generated takes (``HARD_TRIALS``; any ``<kind>-<seed>`` of their kinds, and
 ``sway-<seed>@<degrees>``), and the aliases ``cmu``, ``synthetic``, ``hard`` and ``unseen``
 (``UNSEEN_TRIALS``: 65 further seeds of the hard kinds, not in the default run), ``brief``
-(``BRIEF_TRIALS``: 20 takes of 3.5-4.5 s clips) and ``cmu-rates`` (``CMU_RATE_TRIALS``).
+(``BRIEF_TRIALS``: 20 takes of 3.5-4.5 s clips), ``turns`` (``TURN_TRIALS``: walks turning round
+beside a behaviour done standing) and ``cmu-rates`` (``CMU_RATE_TRIALS``).
 
 Scoring, per trial and micro-averaged over each group of trials (the paper's protocol,
 ``bs_segment.evaluate.precision_recall``): a reported cut is correct when it falls inside
@@ -190,7 +191,11 @@ UNSEEN_TRIALS = tuple(
 #: Brief behaviours (``--trials brief``): plain takes whose clips last 3.5-4.5 s, just over the
 #: default's shortest clip (3 s) and under its second look (6 s); a known weak spot.
 BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
-_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief")
+#: Walks that turn round beside a behaviour done standing (``--trials turns``;
+#: ``synthetic.make_turn_take``): the cut is at the turn's end or start, where CMU's annotators
+#: put it, and a cut by the poses alone is 0.75 s or 0.5 s late.
+TURN_TRIALS = tuple(f"turn-{s}" for s in range(10))
+_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn")
 
 
 def parse_generated(name: str):
@@ -226,6 +231,9 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
     elif kind == "brief":
         motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(3.5, 4.5))
         note = f"make_synthetic_take(seed={seed}, clip_seconds=(3.5, 4.5))"
+    elif kind == "turn":
+        motion, truth = bs.synthetic.make_turn_take(seed=int(seed))
+        note = f"make_turn_take(seed={seed})"
     elif kind == "routine":
         motion, truth = bs.synthetic.make_routine_take(seed=int(seed))
         note = f"make_routine_take(seed={seed})"
@@ -436,7 +444,7 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
     group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated",
-                    "brief": "brief generated"}
+                    "brief": "brief generated", "turns": "turn generated"}
     for group in dict.fromkeys(t.group for t in trials):
         gtrials = [t for t in trials if t.group == group]
         if group == "cmu":
@@ -583,12 +591,14 @@ def expand_trials(items):
             out += list(UNSEEN_TRIALS)
         elif it == "brief":
             out += list(BRIEF_TRIALS)
+        elif it == "turns":
+            out += list(TURN_TRIALS)
         elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or parse_generated(it) is not None:
             out.append(it)
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
                              f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, "
-                             "synthetic, hard, unseen or brief")
+                             "synthetic, hard, unseen, brief or turns")
     return list(dict.fromkeys(out))
 
 
@@ -630,7 +640,8 @@ def main(argv=None) -> int:
             elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
             else:
-                group = "hard" if name in HARD_TRIALS else "brief" if name.startswith("brief-") else "unseen"
+                group = ("hard" if name in HARD_TRIALS else "brief" if name.startswith("brief-")
+                         else "turns" if name.startswith("turn-") else "unseen")
                 trials.append(load_hard_trial(name, group))
         except (ImportError, AttributeError) as exc:
             msg = f"{name}: not available ({exc})"
