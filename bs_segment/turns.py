@@ -26,16 +26,19 @@ clip's cycle of the cut moves the cut to the turn's end (or start). The cut move
 half a cycle, and each clip keeps ``min_keep_frames``. A travelling clip with no cycle
 moves no cut.
 
-Measured (``bench/accuracy.py``, ``turn_rate`` 30): on CMU 86_01 and 86_09 every walk that
-ends or begins beside another behaviour turns there (by 170 degrees in 86_01, 50 in 86_09),
-and the human cut lies in the last or first quarter of that turn in all five cases. The
-rule moves 86_01 walk -> kick 3303 -> 3215 (window 3150-3250): CMU 9 -> 10 of 10; the other
-four cuts move 32 to 57 frames and stay in their windows. The generated groups have no
-turns (their root faces one way) and are unchanged; ``turn`` takes (a walk turning round
-before it stops, ``synthetic.make_turn_take``) pin the rule. Turn thresholds from 20 to 45
-degrees per second give the same CMU cuts (45 splits 86_01's turns in two and still
-gives 10). ``STAND_SHARE``: CMU walks travel 9-11 units a second, the other behaviours
-0.2-2.5.
+Measured (``bench/accuracy.py``, ``turn_rate`` 30): on CMU 86_01 and 86_09 each of the four
+walks that end beside another behaviour turns round there (by 170-185 degrees in 86_01, 47 in
+86_09), and one of the three walks that start after one turns first; the human cut lies in
+the last (or first) quarter of the turn in all five. The rule
+moves 86_01 walk -> kick 3303 -> 3217 (window 3150-3250): CMU 9 -> 10 of 10, ARI 0.87 -> 0.91,
+the same with the takes resampled to 60 and 30 fps. Three more cuts move and come nearer the
+human's: 86_01 jump -> walk 1189 -> 1133 (human 1150), walk -> punch 1958 -> 1996 (1980), 86_09
+walk -> look around 999 -> 1030 (1020). 86_01 walk -> jump stays: the jumps travel at 0.53 of
+the walk's speed, so neither clip stands. The generated groups have no turns (their root
+faces one way) and are unchanged; ``turn`` takes (``synthetic.make_turn_take``, ``--trials
+turns``) pin the rule. CMU gives 10 of 10 for ``turn_rate`` from 15 to 45 (9 at 60), for
+``MIN_TURN_DEGREES`` from 30 to 90, ``SMOOTH_SECONDS`` from 0.1 to 0.5 and ``STAND_SHARE``
+from 0.5 to 0.9 (9 at 0.3: 86_01's kicks step about, at 0.36 of the walk's speed).
 """
 
 from __future__ import annotations
