@@ -146,14 +146,15 @@ DEFAULT_CHANGES = {
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
                 "on CMU raw Euler angles score the same",
     "analysis_fps": "at most 120 fps (CMU's rate; slower sources are analysed at their own rate): 30 fps is 16x "
-                    "cheaper (use it for hour-long takes) and finds 9 of 10 on CMU and 59 of 59 hard generated "
+                    "cheaper (use it for hour-long takes) and finds 10 of 10 on CMU and 59 of 59 hard generated "
                     "cuts too, but 191 of 199 reported on the unseen takes (120 fps: 193 of 195); 60 fps: CMU "
-                    "9 of 10, hard 59 of 59",
+                    "10 of 10, hard 59 of 59",
     "beta": "0: the speed term of Eq. 2 lowered CMU P/R wherever it was tried (e.g. 0.80/0.80 -> 0.67/0.60)",
     "min_neighbors": "20: on short or low-rate takes 1 % of the points is a handful, too few for a density "
                      "estimate; the share is raised so a point has 20 neighbours on average. CMU at 120 and 60 "
                      "fps is the same for any floor from 0 to 30; CMU resampled to 30 fps (bench --trials "
-                     "cmu-rates) finds 9 of 10 at 20, 7 of 10 at 25 and 30 (before the transition rule: 8 of 10 "
+                     "cmu-rates) finds 10 of 10 at 20, 9 of 10 at 25 and 30 (before the turn rule 9 and 7; before "
+                     "the transition rule: 8 of 10 "
                      "at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30); hard and unseen takes are the "
                      "same from 0 to 30 (42 generated takes resampled to 30 fps: 136 of 138 at 20 and at 30). "
                      "The cost, before the one-behaviour split of the second look: brief takes (--trials "
