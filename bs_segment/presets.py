@@ -137,7 +137,7 @@ PRESETS["default"] = dict(
 #: 0.50/0.20) and on the generated groups of the same script (``--trials hard``: 19 takes, 59
 #: cuts; ``unseen``: 65 further seeds, 195 cuts; ``brief``: 20 takes of 3.5-4.5 s behaviours,
 #: 60 cuts; ``turns``: 10 walks turning round beside a behaviour done standing, 20 cuts). The
-#: default scores CMU 1.00/1.00 (10 of 10, ARI 0.91; the same with the takes resampled to 60 and
+#: default scores CMU 1.00/1.00 (10 of 10, ARI 0.90; the same with the takes resampled to 60 and
 #: 30 fps), hard 59 of 59, unseen 193 of 195, brief 60 of 60, turns 20 of 20. A
 #: string-analysis setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8
 #: cuts around held poses and 2 of 8 on the squat rigs of ``tests/binary``: not kept.
@@ -193,11 +193,11 @@ DEFAULT_CHANGES = {
                         "earlier (2.5x the clip's median mismatch) go to the next clip; CMU 8 -> 9 of 10 (86_09 "
                         "clap -> stand-and-clap), unseen 193 -> 194 of 195, brief 55 -> 56 of 56; CMU needs 2 to 3, "
                         "the generated takes are the same from 1.5 to 5",
-    "turn_rate": "30 degrees per second (turns.py): a turn of the root beside a cut between a travelling clip "
-                 "and one that stands goes with the travelling clip (within half its cycle); CMU 9 -> 10 of 10 "
-                 "(86_01 walk -> kick 3303 -> 3217; every walk of both takes turns where it meets another "
-                 "behaviour), the same at 60 and 30 fps and for rates from 15 to 45; the generated groups have "
-                 "no turns and are unchanged, turn takes 0 -> 20 of 20",
+    "turn_rate": "30 degrees per second (turns.py): a turn of the root beside a cut between a clip that travels "
+                 "(goes straight over the floor) and one that stands goes with the travelling clip (within half "
+                 "its cycle); CMU 9 -> 10 of 10 (86_01 walk -> kick 3303 -> 3217; each walk of both takes that "
+                 "ends beside another behaviour turns round there), the same at 60 and 30 fps and for rates "
+                 "from 15 to 45; the generated groups have no turns and are unchanged, turn takes 0 -> 20 of 20",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
                   "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
                   "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",

@@ -17,12 +17,18 @@ This module reads the root's own channels, which the pose leaves out:
   averaged over ``SMOOTH_SECONDS``); a *turn* is a run of frames turning one way faster
   than ``turn_rate`` that adds up to at least ``MIN_TURN_DEGREES``.
 - *travel speed* of a clip is the median speed of the root across the floor over the
-  clip's frames outside turns.
+  clip's frames outside turns; its *straightness* is the median, over the one-second
+  windows inside the clip, of how far the root gets across the floor in the window over
+  the length of the path it takes there (1 going straight on; a root that sways or steps
+  about in place comes back towards where it was). A clip *travels* when its straightness
+  is at least ``STRAIGHT`` and *stands beside* a travelling clip when it is less straight
+  than that and slower than ``STAND_SHARE`` of that clip's speed. Both are ratios of the
+  root's own motion: no skeleton size or unit enters.
 
-At a cut between two clips where one travels and the other travels less than
-``STAND_SHARE`` of its speed, a turn that begins in the travelling clip (for a clip
-before the cut) or ends in it (for a clip after the cut) and reaches within half that
-clip's cycle of the cut moves the cut to the turn's end (or start). The cut moves at most
+At a cut between a clip that travels and one that stands beside it, a turn that begins in
+the travelling clip (for a clip before the cut) or ends in it (for a clip after the cut)
+and reaches within half that clip's cycle of the cut moves the cut to the turn's end (or
+start). The cut moves at most
 half a cycle, and each clip keeps ``min_keep_frames``. A travelling clip with no cycle
 moves no cut.
 
@@ -30,15 +36,20 @@ Measured (``bench/accuracy.py``, ``turn_rate`` 30): on CMU 86_01 and 86_09 each 
 walks that end beside another behaviour turns round there (by 170-185 degrees in 86_01, 47 in
 86_09), and one of the three walks that start after one turns first; the human cut lies in
 the last (or first) quarter of the turn in all five. The rule
-moves 86_01 walk -> kick 3303 -> 3217 (window 3150-3250): CMU 9 -> 10 of 10, ARI 0.87 -> 0.91,
-the same with the takes resampled to 60 and 30 fps. Three more cuts move and come nearer the
-human's: 86_01 jump -> walk 1189 -> 1133 (human 1150), walk -> punch 1958 -> 1996 (1980), 86_09
-walk -> look around 999 -> 1030 (1020). 86_01 walk -> jump stays: the jumps travel at 0.53 of
-the walk's speed, so neither clip stands. The generated groups have no turns (their root
-faces one way) and are unchanged; ``turn`` takes (``synthetic.make_turn_take``, ``--trials
-turns``) pin the rule. CMU gives 10 of 10 for ``turn_rate`` from 15 to 45 (9 at 60), for
-``MIN_TURN_DEGREES`` from 30 to 90, ``SMOOTH_SECONDS`` from 0.1 to 0.5 and ``STAND_SHARE``
-from 0.5 to 0.9 (9 at 0.3: 86_01's kicks step about, at 0.36 of the walk's speed).
+moves 86_01 walk -> kick 3303 -> 3217 (window 3150-3250): CMU 9 -> 10 of 10 (ARI 0.87 ->
+0.90), the same with the takes resampled to 60 and 30 fps. Two more cuts move and come nearer
+the human's: 86_01 walk -> punch 1958 -> 1996 (human 1980) and 86_09 walk -> look around 999
+-> 1030 (1020). The generated groups have no turns (their root faces one way) and are
+unchanged; ``turn`` takes (``synthetic.make_turn_take``, ``--trials turns``) pin the rule. CMU
+and the turn takes give the same for ``turn_rate`` from 15 to 45 (at 60 CMU 9 of 10, turns 19
+of 20), ``MIN_TURN_DEGREES`` from 30 to 90, ``SMOOTH_SECONDS`` from 0.1 to 0.5, ``STRAIGHT``
+from 0.75 to 0.97 and ``STAND_SHARE`` from 0.5 to 1 (CMU 9 at 0.3: 86_01's kicks step about,
+at 0.36 of the walk's speed).
+Straightness on CMU: walks 0.98-1.00 and 86_01's jumps 0.99 (they hop forward: the walk ->
+jump and jump -> walk cuts stay where the poses put them, 509 and 1189, human 550 and 1150), every
+behaviour done standing 0.28-0.70 (look around 0.70, the kicks 0.62). Without the
+straightness test CMU is the same, but two clips done standing, one a little faster, would
+pass the speed test alone.
 """
 
 from __future__ import annotations
@@ -51,7 +62,7 @@ from .features import _joint_quat
 from .rotations import continuous_quat, quat_multiply, rotvec_from_quat
 
 __all__ = ["RootTravel", "root_travel", "find_turns", "give_turns_to_travel",
-           "SMOOTH_SECONDS", "MIN_TURN_DEGREES", "STAND_SHARE"]
+           "SMOOTH_SECONDS", "MIN_TURN_DEGREES", "STAND_SHARE", "STRAIGHT", "STRAIGHT_SECONDS"]
 
 #: Averaging window of the yaw rate and the travel speed: a quarter of a second smooths a
 #: step's sway of the pelvis but not a turn (CMU turns take 0.8-2 s).
@@ -60,6 +71,11 @@ SMOOTH_SECONDS = 0.25
 MIN_TURN_DEGREES = 45.0
 #: A clip that travels less than this share of its neighbour's speed stands beside it.
 STAND_SHARE = 0.5
+#: A clip travels when its straightness is at least this (CMU: walks 0.98-1.00, clips done
+#: standing 0.28-0.70; walking round a circle of 1 m radius at 1.2 m/s gives 0.94).
+STRAIGHT = 0.9
+#: Straightness is measured over windows this long.
+STRAIGHT_SECONDS = 1.0
 #: The floor must spread this many times further than the root moves above it (std ratio).
 MIN_FLOOR_SPREAD = 2.0
 
@@ -68,9 +84,11 @@ MIN_FLOOR_SPREAD = 2.0
 class RootTravel:
     """The root's motion over the floor, per source frame."""
 
-    up: np.ndarray         # unit vector
-    speed: np.ndarray      # (n,) across the floor, translation units per second
-    yaw_rate: np.ndarray   # (n,) degrees per second about ``up``
+    up: np.ndarray            # unit vector
+    speed: np.ndarray         # (n,) across the floor, translation units per second
+    yaw_rate: np.ndarray      # (n,) degrees per second about ``up``
+    straightness: np.ndarray  # (n,) over the window starting at each frame (nan past the end)
+    window: int               # frames per straightness window
 
 
 def _smooth(x, width):
@@ -110,7 +128,21 @@ def root_travel(motion):
     if not np.all(np.isfinite(yaw)):
         return None
     per_frame = lambda v: _smooth(np.concatenate([v[:1], v]), width)  # noqa: E731  (frame i: step i-1 -> i)
-    return RootTravel(up=up, speed=per_frame(speed), yaw_rate=per_frame(yaw))
+    window = max(1, int(round(STRAIGHT_SECONDS * motion.fps)))
+    return RootTravel(up=up, speed=per_frame(speed), yaw_rate=per_frame(yaw),
+                      straightness=_straightness(P - np.outer(P @ up, up), window), window=window)
+
+
+def _straightness(H, w):
+    """Per frame ``t``: ``|H[t + w] - H[t]|`` over the path length from ``t`` to ``t + w``."""
+    out = np.full(H.shape[0], np.nan)
+    if H.shape[0] <= w:
+        return out
+    path = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(H, axis=0), axis=1))])
+    length = path[w:] - path[:-w]
+    reach = np.linalg.norm(H[w:] - H[:-w], axis=1)
+    out[:-w] = np.where(length > 0, reach / np.where(length > 0, length, 1.0), 0.0)
+    return out
 
 
 def find_turns(yaw_rate, fps, *, min_rate, min_degrees=MIN_TURN_DEGREES):
@@ -131,10 +163,13 @@ def find_turns(yaw_rate, fps, *, min_rate, min_degrees=MIN_TURN_DEGREES):
     return turns
 
 
-def _travel(speed, sg, turning):
+def _travel(travel, sg, turning):
+    """(travel speed, straightness) of clip ``sg``: straightness over the windows inside it."""
     own = ~turning[sg.start:sg.end + 1]
-    s = speed[sg.start:sg.end + 1]
-    return float(np.median(s[own] if own.any() else s))
+    s = travel.speed[sg.start:sg.end + 1]
+    straight = travel.straightness[sg.start:sg.end + 2 - travel.window]
+    straight = straight[np.isfinite(straight)]
+    return float(np.median(s[own] if own.any() else s)), float(np.median(straight)) if straight.size else 0.0
 
 
 def give_turns_to_travel(motion, segments, *, min_rate, min_keep_frames, cycles):
@@ -169,13 +204,13 @@ def give_turns_to_travel(motion, segments, *, min_rate, min_keep_frames, cycles)
     moved = False
     for i in range(len(out) - 1):
         A, B = out[i], out[i + 1]
-        sa, sb = _travel(travel.speed, A, turning), _travel(travel.speed, B, turning)
+        (sa, ga), (sb, gb) = _travel(travel, A, turning), _travel(travel, B, turning)
         cut = B.start
-        if sa > 0 and sb < STAND_SHARE * sa:  # the clip before the cut travels: its turn's end
+        if ga >= STRAIGHT and gb < STRAIGHT and sb < STAND_SHARE * sa:  # A travels: its turn's end
             reach = 0.5 * (cycles(A) or 0.0)
             ends = [b + 1 for a, b, _ in turns if A.start <= a < cut and abs(b + 1 - cut) <= reach]
             new = max(ends) if ends else None
-        elif sb > 0 and sa < STAND_SHARE * sb:  # the clip after the cut travels: its turn's start
+        elif gb >= STRAIGHT and ga < STRAIGHT and sa < STAND_SHARE * sb:  # B travels: its turn's start
             reach = 0.5 * (cycles(B) or 0.0)
             starts = [a for a, b, _ in turns if cut <= b <= B.end and abs(a - cut) <= reach]
             new = min(starts) if starts else None

@@ -14,17 +14,26 @@ from bs_segment.turns import find_turns, give_turns_to_travel, root_travel
 FPS = 120.0
 
 
-def _root_take(speed_a, speed_b, turn, n=1200, cut=600, degrees=90.0):
-    """A root walking (``speed_*`` units a second) in clip 0..cut-1 and cut..n-1, turning by
-    ``degrees`` over ``turn`` = (first, last) frame; joint channels still."""
+def _root_take(clip_a, clip_b, turn, n=1200, cut=600, degrees=90.0):
+    """A root moving in clip 0..cut-1 as ``clip_a`` and in cut..n-1 as ``clip_b``, each
+    ``(speed, way)``: ``"on"`` goes straight on at ``speed`` units a second, ``"sway"`` steps
+    back and forth in place (1.3 s period) at about that speed. The root turns by ``degrees``
+    over ``turn`` = (first, last) frame; the joint channels are still."""
     rate = np.zeros(n)
     rate[turn[0]:turn[1] + 1] = degrees / (turn[1] + 1 - turn[0])
     heading = np.cumsum(rate)
-    speed = np.where(np.arange(n) < cut, speed_a, speed_b) / FPS
     h = np.radians(heading)
+    t = np.arange(n) / FPS
+    step = np.zeros((n, 2))
+    for lo, hi, (speed, way) in ((0, cut, clip_a), (cut, n, clip_b)):
+        if way == "on":
+            step[lo:hi] = speed / FPS * np.column_stack([np.sin(h[lo:hi]), np.cos(h[lo:hi])])
+        else:  # x = A sin(2 pi t / T): mean speed 4 A / T
+            amp = speed * 1.3 / 4.0
+            step[lo:hi, 0] = np.gradient(amp * np.sin(2 * np.pi * t / 1.3))[lo:hi]
     v = np.zeros((n, 62))
-    v[:, 0] = np.cumsum(speed * np.sin(h)) + np.linspace(0, 1, n)  # a little sideways spread
-    v[:, 2] = np.cumsum(speed * np.cos(h)) + np.linspace(0, 1, n) ** 2
+    v[:, 0] = np.cumsum(step[:, 0])
+    v[:, 2] = np.cumsum(step[:, 1])
     v[:, 1] = 17.0 + 0.05 * np.sin(np.arange(n) / 7.0)
     v[:, 4] = heading
     return cmu_like_motion(v, FPS)
@@ -95,16 +104,21 @@ def test_the_paper_preset_leaves_turns_alone():
     assert give_turns_to_travel(motion, segs, min_rate=0.0, min_keep_frames=1, cycles=lambda s: 200.0) is segs
 
 
-@pytest.mark.parametrize("speeds, turn, cycle, expected", [
-    ((10.0, 0.5), (480, 570), 200.0, 571),    # the walk's closing turn: the cut goes to its end
-    ((10.0, 0.5), (560, 650), 200.0, 651),    # a turn across the cut: to its end as well
-    ((0.5, 10.0), (640, 730), 200.0, 640),    # the walk's opening turn: to its start
-    ((10.0, 0.5), (380, 470), 200.0, 600),    # 129 frames before the cut: over half a cycle
-    ((10.0, 0.5), (480, 570), None, 600),     # no cycle, no reach
-    ((10.0, 8.0), (480, 570), 200.0, 600),    # both travel: the turn says nothing
+WALK, STAND = (10.0, "on"), (0.5, "sway")
+
+
+@pytest.mark.parametrize("clips, turn, cycle, expected", [
+    ((WALK, STAND), (480, 570), 200.0, 571),    # the walk's closing turn: the cut goes to its end
+    ((WALK, STAND), (560, 650), 200.0, 651),    # a turn across the cut: to its end as well
+    ((STAND, WALK), (640, 730), 200.0, 640),    # the walk's opening turn: to its start
+    ((WALK, STAND), (380, 470), 200.0, 600),    # 129 frames before the cut: over half a cycle
+    ((WALK, STAND), (480, 570), None, 600),     # no cycle, no reach
+    ((WALK, (8.0, "on")), (480, 570), 200.0, 600),   # both travel: the turn says nothing
+    ((WALK, (2.0, "on")), (480, 570), 200.0, 600),   # slow, but going somewhere: it travels too
+    ((STAND, (0.1, "sway")), (480, 570), 200.0, 600),  # both stand, one faster: neither travels
 ])
-def test_a_cut_moves_to_the_travelling_clips_turn(speeds, turn, cycle, expected):
-    moved = _moved(_root_take(*speeds, turn), cycle=cycle)
+def test_a_cut_moves_to_the_travelling_clips_turn(clips, turn, cycle, expected):
+    moved = _moved(_root_take(*clips, turn), cycle=cycle)
     if expected == 600:
         assert moved == 600
     else:  # the yaw rate is averaged over a quarter second: a turn's ends blur by a few frames
@@ -112,6 +126,6 @@ def test_a_cut_moves_to_the_travelling_clips_turn(speeds, turn, cycle, expected)
 
 
 def test_each_clip_keeps_its_shortest_length():
-    motion = _root_take(10.0, 0.5, (560, 650), n=760)
+    motion = _root_take(WALK, STAND, (560, 650), n=760)
     out = give_turns_to_travel(motion, _clips(600, 760), min_rate=30.0, min_keep_frames=120, cycles=lambda s: 200.0)
     assert out[1].start == 600  # the move would leave 109 frames
