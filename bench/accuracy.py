@@ -196,6 +196,16 @@ BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
 #: put it, and a cut by the poses alone is 0.75 s or 0.5 s late.
 TURN_TRIALS = tuple(f"turn-{s}" for s in range(10))
 _KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn")
+#: ``--trials`` aliases of generated groups, and their group names in the table.
+GENERATED_GROUPS = {"hard": HARD_TRIALS, "unseen": UNSEEN_TRIALS, "brief": BRIEF_TRIALS, "turns": TURN_TRIALS}
+
+
+def generated_group(name: str) -> str:
+    """The table group of a generated trial: ``hard`` for the hard takes, ``brief`` and ``turns``
+    for any seed of those kinds, ``unseen`` for any other seed."""
+    if name in HARD_TRIALS:
+        return "hard"
+    return {"brief": "brief", "turn": "turns"}.get(parse_generated(name)[0], "unseen")
 
 
 def parse_generated(name: str):
@@ -585,14 +595,8 @@ def expand_trials(items):
             out += list(CMU_RATE_TRIALS)
         elif it == "synthetic":
             out += [f"synth-{s}" for s in DEFAULT_SYNTHETIC_SEEDS]
-        elif it == "hard":
-            out += list(HARD_TRIALS)
-        elif it == "unseen":
-            out += list(UNSEEN_TRIALS)
-        elif it == "brief":
-            out += list(BRIEF_TRIALS)
-        elif it == "turns":
-            out += list(TURN_TRIALS)
+        elif it in GENERATED_GROUPS:
+            out += list(GENERATED_GROUPS[it])
         elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or parse_generated(it) is not None:
             out.append(it)
         else:
@@ -607,7 +611,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--trials", default="cmu,synthetic,hard",
                     help="comma list: 86_01, 86_09, 86_01@60, 86_09@60, 86_01@30, 86_09@30, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
-                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen, brief "
+                         "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen, brief, "
+                         "turns "
                          "(default: cmu,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
@@ -640,9 +645,7 @@ def main(argv=None) -> int:
             elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
             else:
-                group = ("hard" if name in HARD_TRIALS else "brief" if name.startswith("brief-")
-                         else "turns" if name.startswith("turn-") else "unseen")
-                trials.append(load_hard_trial(name, group))
+                trials.append(load_hard_trial(name, generated_group(name)))
         except (ImportError, AttributeError) as exc:
             msg = f"{name}: not available ({exc})"
             print(msg, file=sys.stderr)

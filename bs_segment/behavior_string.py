@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Run", "LETTERS", "runs_from_labels", "format_runs", "parse_behavior_string", "letters_by_first_use"]
+__all__ = ["Run", "LETTERS", "run_bounds", "runs_from_labels", "format_runs", "parse_behavior_string", "letters_by_first_use"]
 
 LETTERS = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
 
@@ -44,6 +44,13 @@ def letters_by_first_use(labels):
     return mapping[labels], old
 
 
+def run_bounds(values):
+    """``(starts, lengths)`` of the runs of equal consecutive ``values`` (a non-empty 1-D array)."""
+    values = np.asarray(values)
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(values)) + 1])
+    return starts, np.diff(np.concatenate([starts, [values.size]]))
+
+
 def runs_from_labels(labels):
     """Run-length code a label sequence (ints 0..51) into a list of :class:`Run`."""
     labels = np.asarray(labels)
@@ -51,10 +58,7 @@ def runs_from_labels(labels):
         return []
     if labels.min() < 0 or labels.max() >= len(LETTERS):
         raise ValueError("labels must be in 0..51")
-    change = np.flatnonzero(np.diff(labels)) + 1
-    starts = np.concatenate([[0], change])
-    lengths = np.diff(np.concatenate([starts, [labels.size]]))
-    return [Run(LETTERS[labels[s]], int(s), int(n)) for s, n in zip(starts, lengths)]
+    return [Run(LETTERS[labels[s]], int(s), int(n)) for s, n in zip(*run_bounds(labels))]
 
 
 def format_runs(runs):

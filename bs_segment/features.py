@@ -28,12 +28,13 @@ from .errors import MotionError, ParameterError
 from .motion import Motion
 from .rotations import continuous_quat, euler_xyz_from_quat, quat_from_axis_angle, quat_from_euler, rotvec_from_quat
 
-__all__ = ["pose_features", "speed", "ROTATIONS", "analysis_step"]
+__all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step"]
 
 ROTATIONS = ("euler", "unwrap", "expmap")
 
 
-def _joint_quat(motion, j):
+def joint_quat(motion, j):
+    """Quaternions (n, 4) of joint ``j``'s rotation channels (euler, quaternion or axis-angle)."""
     v = motion.values[:, list(j.channels)]
     if j.kind == "euler":
         return quat_from_euler(v, j.order)
@@ -72,14 +73,14 @@ def pose_features(motion: Motion, *, rotation: str = "expmap", bones=None):
         if wanted is not None and j.name not in wanted:
             continue
         if rotation == "expmap":
-            cols.append(rotvec_from_quat(continuous_quat(_joint_quat(motion, j)), shortest=False))
+            cols.append(rotvec_from_quat(continuous_quat(joint_quat(motion, j)), shortest=False))
             names += [f"{j.name}.ex", f"{j.name}.ey", f"{j.name}.ez"]
             continue
         if j.kind == "euler":
             ang = motion.values[:, list(j.channels)]
             names += [motion.channels[c] for c in j.channels]
         else:
-            ang = euler_xyz_from_quat(_joint_quat(motion, j))
+            ang = euler_xyz_from_quat(joint_quat(motion, j))
             names += [f"{j.name}.rx", f"{j.name}.ry", f"{j.name}.rz"]
         if rotation == "unwrap":
             ang = np.unwrap(ang, period=360.0, axis=0)

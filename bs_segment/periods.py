@@ -29,6 +29,8 @@ from dataclasses import replace
 
 import numpy as np
 
+from .features import analysis_step
+
 __all__ = ["clip_period", "with_clip_periods", "known_clip_period", "weighted_cycle"]
 
 #: Cycles are searched on at most this many samples per second (``transitions.py`` too).
@@ -67,7 +69,7 @@ def clip_period(X, fps, *, min_seconds=0.25, max_seconds=10.0, min_dip=0.1):
     """
     X = np.asarray(X, dtype=np.float64)
     n = X.shape[0]
-    step = max(1, int(round(fps / SEARCH_FPS)))
+    step = analysis_step(fps, SEARCH_FPS)
     Xs = X[::step]
     lo = max(1, int(np.ceil(min_seconds * fps / step)))
     hi = min(Xs.shape[0] // 2, int(max_seconds * fps / step))

@@ -121,11 +121,12 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     segments, behaviors, stretches = top.segments, top.behaviors, top.stretches
     Xa, va = top.features, top.speed
     look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
+    min_keep = max(1, int(round(p["min_segment_seconds"] * motion.fps)))  # the shortest clip, in source frames
     if p["split_clips"]:
         min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
         segments, behaviors = split_long_clips(
             Xa, va, step, top, min_clip_frames=min_clip,
-            min_piece_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
+            min_piece_frames=min_keep,
             read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
                                                  min_cluster_seconds=local_min_cluster_seconds(p),
                                                  d_c=LOCAL_CUTOFF_SHARE * res.d_c),
@@ -136,12 +137,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
     measured = {}  # clip (start, end) -> cycle, measured once for the transitions and the cycles
     if p["transition_ratio"] > 0:
-        segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"],
-                                    min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
+        segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"], min_keep_frames=min_keep,
                                     periods=measured)
     if p["turn_rate"] > 0:
-        segments = give_turns_to_travel(motion, segments, min_rate=p["turn_rate"],
-                                        min_keep_frames=max(1, int(round(p["min_segment_seconds"] * motion.fps))),
+        segments = give_turns_to_travel(motion, segments, min_rate=p["turn_rate"], min_keep_frames=min_keep,
                                         cycles=lambda sg: known_clip_period(X, motion.fps, sg, measured))
     if p["cycle_rule"] == "self_similarity":
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=measured)

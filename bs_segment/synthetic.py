@@ -299,9 +299,7 @@ at the second. The root
     rate[end1 - turn:end1] = turn_degrees / turn
     rate[start2:start2 + turn] = turn_degrees / turn
     walking = np.ones(n, dtype=bool)
-    walking[end1 + int(round(approach_s * fps)):start2] = False  # B's frames stand
-    walking[pose_a:pose_b] = False
-    walking[start2:] = True
+    walking[pose_a:start2] = False  # B's poses until the second turn: the root stands
     heading = np.cumsum(rate)
     t = np.arange(n) / fps
     sway = sway_deg * np.sin(2 * np.pi * t / (base.periods[0] / fps))

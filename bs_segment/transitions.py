@@ -40,6 +40,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from .features import analysis_step
 from .periods import SEARCH_FPS, clip_period
 
 __all__ = ["transition_start", "move_transitions"]
@@ -60,7 +61,7 @@ def transition_start(X, fps, cycle_frames, *, ratio, min_keep_frames):
         The clip keeps at least this many frames.
     """
     X = np.asarray(X, dtype=np.float64)
-    step = max(1, int(round(fps / SEARCH_FPS)))
+    step = analysis_step(fps, SEARCH_FPS)
     L = float(cycle_frames)
     lags = np.arange(max(1, int(0.8 * L)), int(1.2 * L) + 1, step)
     if lags.size == 0:

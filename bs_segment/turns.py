@@ -58,7 +58,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .features import _joint_quat
+from .behavior_string import run_bounds
+from .features import joint_quat
 from .rotations import continuous_quat, quat_multiply, rotvec_from_quat
 
 __all__ = ["RootTravel", "root_travel", "find_turns", "give_turns_to_travel",
@@ -121,7 +122,7 @@ def root_travel(motion):
     step = np.diff(P, axis=0)
     across = step - np.outer(step @ up, up)
     speed = np.linalg.norm(across, axis=1) * motion.fps
-    q = continuous_quat(_joint_quat(motion, rot))
+    q = continuous_quat(joint_quat(motion, rot))
     conj = q[:-1] * np.array([1.0, -1.0, -1.0, -1.0])
     turn = rotvec_from_quat(quat_multiply(q[1:], conj)) @ up  # world-frame increments about up
     yaw = np.degrees(turn) * motion.fps
@@ -150,15 +151,13 @@ def find_turns(yaw_rate, fps, *, min_rate, min_degrees=MIN_TURN_DEGREES):
     ``min_rate`` degrees per second that add up to ``min_degrees``."""
     rate = np.asarray(yaw_rate, dtype=float)
     sign = np.where(rate > min_rate, 1, np.where(rate < -min_rate, -1, 0))
+    if rate.size == 0:
+        return []
     turns = []
-    edges = np.flatnonzero(np.diff(sign)) + 1
-    starts = np.concatenate([[0], edges])
-    ends = np.concatenate([edges, [rate.size]]) - 1
-    for a, b in zip(starts, ends):
-        if sign[a] == 0:
-            continue
+    for a, length in zip(*run_bounds(sign)):
+        b = a + length - 1
         total = abs(float(rate[a:b + 1].sum())) / fps
-        if total >= min_degrees:
+        if sign[a] != 0 and total >= min_degrees:
             turns.append((int(a), int(b), total))
     return turns
 

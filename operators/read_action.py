@@ -93,6 +93,20 @@ def _sample(fc, frames):
     return np.fromiter((evaluate(f) for f in frames.tolist()), dtype=np.float64, count=n)
 
 
+def _keyed(by_path, pbone, prop, size):
+    """The F-curves (or None) of ``pbone``'s ``prop`` channels 0..size-1."""
+    path = f'pose.bones["{_escape(pbone.name)}"].{prop}'
+    return [by_path.get((path, i)) for i in range(size)]
+
+
+def _sampled(curves, current, frames):
+    """``(len(frames), len(curves))`` values; a channel without a curve keeps ``current``."""
+    block = np.empty((len(frames), len(curves)), dtype=np.float64)
+    for i, fc in enumerate(curves):
+        block[:, i] = _sample(fc, frames) if fc is not None else current[i]
+    return block
+
+
 def read_motion(source, *, bones=None):
     """Read the rotations of every keyed pose bone of ``source``, and the location of a keyed
     root bone (its travel over the floor, for ``bs_segment.turns``), into a Motion.
@@ -117,21 +131,25 @@ def read_motion(source, *, bones=None):
         by_path[(fc.data_path, fc.array_index)] = fc
 
     columns, names, joints, used, skipped = [], [], [], [], []
+
+    def add(block, channel_names):
+        """Append ``block``'s columns; returns their indices."""
+        first = sum(c.shape[1] for c in columns)
+        columns.append(block)
+        names.extend(channel_names)
+        return tuple(range(first, first + block.shape[1]))
+
     for pbone in pose_bones:
         if bones and pbone.name not in bones:
             continue
         kind, prop, size, order = _bone_rotation(pbone)
-        path = f'pose.bones["{_escape(pbone.name)}"].{prop}'
-        curves = [by_path.get((path, i)) for i in range(size)]
+        curves = _keyed(by_path, pbone, prop, size)
         if not any(curves):
             if any((f'pose.bones["{_escape(pbone.name)}"].{p}', i) in by_path
                    for p in ("rotation_euler", "rotation_quaternion", "rotation_axis_angle") for i in range(4)):
                 skipped.append(f"{pbone.name} (keyed rotation does not match its rotation mode {pbone.rotation_mode})")
             continue
-        current = list(getattr(pbone, prop))
-        block = np.empty((n, size), dtype=np.float64)
-        for i, fc in enumerate(curves):
-            block[:, i] = _sample(fc, frames) if fc is not None else current[i]
+        block = _sampled(curves, list(getattr(pbone, prop)), frames)
         if kind == "euler":
             block = np.degrees(block)
             suffixes = [f".r{a.lower()}" for a in order]
@@ -140,24 +158,15 @@ def read_motion(source, *, bones=None):
             suffixes = [".qw", ".qx", ".qy", ".qz"]
         else:
             suffixes = [".aa_w", ".aa_x", ".aa_y", ".aa_z"]
-        first = sum(c.shape[1] for c in columns)
-        columns.append(block)
-        names.extend(pbone.name + s for s in suffixes)
-        joints.append(Joint(pbone.name, kind, tuple(range(first, first + size)),
+        joints.append(Joint(pbone.name, kind, add(block, [pbone.name + s for s in suffixes]),
                             order=order, is_root=pbone.parent is None))
         used.append(pbone.name)
         if pbone.parent is None:  # the root's travel (never a pose feature; bs_segment/turns.py reads it)
-            path = f'pose.bones["{_escape(pbone.name)}"].location'
-            curves = [by_path.get((path, i)) for i in range(3)]
+            curves = _keyed(by_path, pbone, "location", 3)
             if any(curves):
-                block = np.empty((n, 3), dtype=np.float64)
-                for i, fc in enumerate(curves):
-                    block[:, i] = _sample(fc, frames) if fc is not None else pbone.location[i]
-                first = sum(c.shape[1] for c in columns)
-                columns.append(block)
-                names.extend(pbone.name + s for s in (".lx", ".ly", ".lz"))
-                joints.append(Joint(pbone.name + ".location", "translation", tuple(range(first, first + 3)),
-                                    is_root=True))
+                block = _sampled(curves, list(pbone.location), frames)
+                joints.append(Joint(pbone.name + ".location", "translation",
+                                    add(block, [pbone.name + s for s in (".lx", ".ly", ".lz")]), is_root=True))
 
     if not joints:
         raise ReadError(f"Action '{source.action.name}' has no rotation F-curves for the bones of '{obj.name}'")

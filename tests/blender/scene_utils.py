@@ -47,6 +47,19 @@ def _euler_to_quat(deg, order_axes):
     return out
 
 
+def _keys(obj, action, path, index, bone, xs, ys, interpolation=None):
+    """An F-curve keyed at ``xs`` with ``ys`` (``interpolation``: 'LINEAR', another mode for
+    Bezier, or None for Blender's default)."""
+    fc = _new_fcurve(obj, action, path, index, bone)
+    fc.keyframe_points.add(len(xs))
+    fc.keyframe_points.foreach_set("co", np.column_stack([xs, ys]).ravel())
+    if interpolation is not None:
+        fc.keyframe_points.foreach_set("interpolation",
+                                       np.full(len(xs), 1 if interpolation == 'LINEAR' else 2, np.int32))
+    fc.update()
+    return fc
+
+
 def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='LINEAR', root_travel=False):
     """An armature whose action holds ``motion``'s joint rotations.
 
@@ -106,24 +119,15 @@ def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='L
             curves = [("XYZ".index(a), np.radians(deg[:, "XYZ".index(a)])) for a in j.order]
             prop = "rotation_euler"
         for index, vals in curves:
-            fc = _new_fcurve(obj, action, f'pose.bones["{j.name}"].{prop}', index, j.name)
-            fc.keyframe_points.add(len(keep))
-            fc.keyframe_points.foreach_set("co", np.column_stack([frames[keep], vals[keep]]).ravel())
-            fc.keyframe_points.foreach_set("interpolation",
-                                           np.full(len(keep), 1 if interpolation == 'LINEAR' else 2, np.int32))
-            fc.update()
+            _keys(obj, action, f'pose.bones["{j.name}"].{prop}', index, j.name, frames[keep], vals[keep],
+                  interpolation)
+    root = joints[0].name
     if root_travel:
         trans = next(j for j in motion.joints if j.is_root and j.kind == "translation")
         for index, col in enumerate(trans.channels):
-            fc = _new_fcurve(obj, action, f'pose.bones["{joints[0].name}"].location', index, joints[0].name)
-            fc.keyframe_points.add(len(keep))
-            fc.keyframe_points.foreach_set("co", np.column_stack([frames[keep], motion.values[keep, col]]).ravel())
-            fc.update()
-        return obj, action
-    loc = _new_fcurve(obj, action, f'pose.bones["{joints[0].name}"].location', 1, joints[0].name)
-    loc.keyframe_points.add(2)
-    loc.keyframe_points.foreach_set("co", [frames[0], 0.0, frames[-1], 3.0])
-    loc.update()
+            _keys(obj, action, f'pose.bones["{root}"].location', index, root, frames[keep], motion.values[keep, col])
+    else:
+        _keys(obj, action, f'pose.bones["{root}"].location', 1, root, frames[[0, -1]], [0.0, 3.0])
     return obj, action
 
 
