@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The one code path shared by the Segment operator and the batch command.
+"""The one code path shared by the Segment operator (blocking or modal) and the batch command.
 
-read the action -> run the core -> (optionally) write markers, NLA tracks and results.
-Nothing is written unless the core succeeded, so bad input changes nothing.
+read the action (:func:`prepare`) -> run the core (:func:`run_core`, no ``bpy``: it may run
+in a worker thread) -> (optionally) write markers, NLA tracks and results (:func:`finish`).
+Nothing is written unless the core succeeded, so bad input (or a cancel) changes nothing.
 """
 
 from .. import bs_segment as bs
@@ -10,7 +11,7 @@ from ..bs_segment.errors import BSSegmentError
 from . import output
 from .read_action import ReadError, find_source, read_motion
 
-__all__ = ["SegmentFailed", "Outcome", "segment_object"]
+__all__ = ["SegmentFailed", "Outcome", "Prepared", "prepare", "run_core", "finish", "segment_object"]
 
 
 class SegmentFailed(Exception):
@@ -36,26 +37,56 @@ class Outcome:
         return text
 
 
-def segment_object(obj, scene, params, *, progress=None, write=True, require_editable=True):
-    """Segment ``obj``'s action with core ``params`` (dict; ``bones`` may be a list).
+class Prepared:
+    """What :func:`prepare` read from Blender: the source, its motion and the core's keywords."""
 
-    Raises :class:`SegmentFailed` on any bad input, before anything is written.
-    """
+    def __init__(self, source, motion, info, params):
+        self.source = source
+        self.motion = motion
+        self.info = info
+        self.params = params
+
+
+def prepare(obj, scene, params, *, write=True, require_editable=True):
+    """Read ``obj``'s action (main thread). Raises :class:`SegmentFailed` on bad input."""
     params = dict(params)
     bones = params.pop("bones", None) or None
     try:
         source = find_source(obj, scene, need_editable=write or require_editable)
         motion, info = read_motion(source, bones=bones)
-        if bones:
-            params["bones"] = list(bones)
-        result = bs.segment(motion, progress=progress, **params)
-        report = bs.to_report(result, motion)
-    except (ReadError, BSSegmentError) as exc:
+    except ReadError as exc:
         raise SegmentFailed(_one_line(exc)) from exc
-    summary = output.build_summary(source, motion, result)
+    if bones:
+        params["bones"] = list(bones)
+    return Prepared(source, motion, info, params)
+
+
+def run_core(prepared, *, progress=None):
+    """The core on the prepared motion: ``(result, report)``. Touches no Blender data."""
+    try:
+        result = bs.segment(prepared.motion, progress=progress, **prepared.params)
+        report = bs.to_report(result, prepared.motion)
+    except BSSegmentError as exc:
+        raise SegmentFailed(_one_line(exc)) from exc
+    return result, report
+
+
+def finish(obj, scene, prepared, result, report, *, write=True):
+    """Build the summary and (``write``) replace the object's output (main thread)."""
+    summary = output.build_summary(prepared.source, prepared.motion, result)
     if write:
-        output.write_output(obj, scene, source, summary, report)
-    return Outcome(source, motion, result, report, summary, info)
+        output.write_output(obj, scene, prepared.source, summary, report)
+    return Outcome(prepared.source, prepared.motion, result, report, summary, prepared.info)
+
+
+def segment_object(obj, scene, params, *, progress=None, write=True, require_editable=True):
+    """Segment ``obj``'s action with core ``params`` (dict; ``bones`` may be a list), blocking.
+
+    Raises :class:`SegmentFailed` on any bad input, before anything is written.
+    """
+    prepared = prepare(obj, scene, params, write=write, require_editable=require_editable)
+    result, report = run_core(prepared, progress=progress)
+    return finish(obj, scene, prepared, result, report, write=write)
 
 
 def _one_line(exc):

@@ -1,10 +1,20 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Segment Behaviours and Clear Segmentation: thin operators over :mod:`.pipeline`."""
+"""Segment Behaviours and Clear Segmentation: thin operators over :mod:`.pipeline`.
+
+Segment run from the UI (``invoke``) is modal: the core runs in a worker thread
+(:class:`.job.SegmentJob`), a timer shows its progress in the status bar and the
+editor's header, Esc cancels and nothing is written. Run from Python (``execute``,
+the batch command, redo) it blocks, through the same functions.
+"""
 
 import bpy
 
 from . import compat, output
+from .job import SegmentJob
 from .pipeline import SegmentFailed, segment_object
+
+#: Seconds between two looks at the worker (status bar refresh).
+POLL_SECONDS = 0.1
 
 
 def _armature_poll(cls, context):
@@ -73,6 +83,72 @@ class BSSEG_OT_segment_action(bpy.types.Operator):
                 return {'CANCELLED'}
         self.report({'INFO'}, outcome.message())
         return {'FINISHED'}
+
+    def invoke(self, context, _event):
+        if context.window is None or bpy.app.background:
+            return self.execute(context)
+        try:
+            self._job = SegmentJob(context.active_object, context.scene, context.scene.bs_segment.core_params())
+        except SegmentFailed as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        wm = context.window_manager
+        self._timer = wm.event_timer_add(POLL_SECONDS, window=context.window)
+        self._progress = _Progress(context).__enter__()
+        self._area = context.area
+        wm.modal_handler_add(self)
+        self._job.start()
+        self._show(context, self._job.status())
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        job = self._job
+        if event.type == 'ESC' and event.value == 'PRESS':
+            job.cancel()
+            self._end(context)
+            self.report({'INFO'}, "Segmentation cancelled: nothing changed")
+            return {'CANCELLED'}
+        if event.type != 'TIMER':
+            return {'PASS_THROUGH'}
+        state = job.poll()
+        if state == "running":
+            self._progress(job.fraction)
+            self._show(context, job.status())
+            return {'RUNNING_MODAL'}
+        self._end(context)
+        if state == "done":
+            try:
+                outcome = job.finish()
+            except SegmentFailed as exc:
+                self.report({'ERROR'}, str(exc))
+                return {'CANCELLED'}
+            self.report({'INFO'}, outcome.message())
+            return {'FINISHED'}
+        self.report({'ERROR'}, job.error or f"Segmentation {state}")
+        return {'CANCELLED'}
+
+    def cancel(self, context):
+        """Blender ends the operator (file loaded, window closed): stop the worker, write nothing."""
+        self._job.cancel()
+        self._end(context)
+
+    def _show(self, context, text):
+        workspace = getattr(context, "workspace", None)
+        if workspace is not None:
+            workspace.status_text_set(text)
+        area = self._area
+        if area is not None:
+            try:
+                area.header_text_set(text)
+            except (ReferenceError, AttributeError, RuntimeError):
+                self._area = None
+
+    def _end(self, context):
+        if getattr(self, "_timer", None) is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+        self._progress.__exit__(None, None, None)
+        self._show(context, None)
 
 
 class BSSEG_OT_clear_segmentation(bpy.types.Operator):

@@ -1,0 +1,113 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A segmentation running in a worker thread, driven by the modal Segment operator.
+
+The worker runs only the core (:func:`.pipeline.run_core`, plain numpy, no ``bpy``): the
+action is read before it starts and the output is written after it ends, both on the
+main thread, by the same functions as the blocking path. Cancelling makes the core's
+``progress`` callback raise, so the worker stops at the core's next report and nothing
+is written.
+"""
+
+import threading
+
+from .pipeline import SegmentFailed, finish, prepare, run_core
+from .read_action import ReadError, find_source
+
+__all__ = ["Cancelled", "SegmentJob"]
+
+
+class Cancelled(Exception):
+    """Raised inside the worker when the user cancelled."""
+
+
+class SegmentJob:
+    """``start()`` the core in a thread, ``poll()`` from a timer, then ``finish()`` or ``cancel()``.
+
+    States: ``"running"`` -> ``"done"`` (the core finished), ``"failed"`` (bad input:
+    ``error`` holds the one-line message) or ``"cancelled"``.
+    """
+
+    def __init__(self, obj, scene, params):
+        self.obj_name = obj.name if obj is not None else ""
+        self.scene_name = scene.name
+        self.prepared = prepare(obj, scene, params)    # SegmentFailed on bad input, nothing started
+        self.action_name = self.prepared.source.action.name
+        self.fraction = 0.0
+        self.stage = "reading the action"
+        self.state = "new"
+        self.error = None
+        self._cancel = threading.Event()
+        self._thread = None
+        self._result = None
+
+    # worker side ---------------------------------------------------------------------------
+    def _progress(self, fraction, message=""):
+        if self._cancel.is_set():
+            raise Cancelled()
+        self.fraction = max(self.fraction, min(1.0, float(fraction)))
+        if message:
+            self.stage = str(message)
+
+    def _work(self):
+        try:
+            self._result = run_core(self.prepared, progress=self._progress)
+            self.state = "done"
+        except Cancelled:
+            self.state = "cancelled"
+        except SegmentFailed as exc:
+            self.error = str(exc)
+            self.state = "failed"
+        except Exception as exc:   # noqa: BLE001 - reported by the operator, never lost in the thread
+            self.error = f"{type(exc).__name__}: {exc}"
+            self.state = "failed"
+
+    # main thread ---------------------------------------------------------------------------
+    def start(self):
+        self.state = "running"
+        self._thread = threading.Thread(target=self._work, name="bs_segment", daemon=True)
+        self._thread.start()
+        return self
+
+    def poll(self, timeout=0.0):
+        """The state after waiting at most ``timeout`` seconds for the worker."""
+        if self._thread is not None:
+            self._thread.join(timeout)
+            if self._thread.is_alive():
+                return "running"
+        return self.state
+
+    def cancel(self):
+        """Stop the worker (waits for it); nothing is written. Returns the final state."""
+        self._cancel.set()
+        if self._thread is not None:
+            self._thread.join()
+        if self.state in ("running", "done"):
+            self.state = "cancelled"
+        self._result = None
+        return self.state
+
+    def status(self):
+        """One line for the status bar: percentage and stage."""
+        return f"Segmenting {self.action_name}: {int(round(100 * self.fraction))}% " \
+               f"({self.stage}) - Esc to cancel"
+
+    def finish(self):
+        """Write the output (main thread, after ``poll()`` said ``"done"``); the Outcome."""
+        if self.state != "done":
+            raise RuntimeError(f"the segmentation is {self.state}, not done")
+        import bpy
+
+        # The window stayed live: find the armature again (an undo or a rename frees the
+        # old references) and write only when its action is still the one that was read.
+        obj, scene = bpy.data.objects.get(self.obj_name), bpy.data.scenes.get(self.scene_name)
+        old = self.prepared.source
+        try:
+            source = find_source(obj, scene)
+        except ReadError as exc:
+            raise SegmentFailed(f"{exc} (changed while segmenting; nothing written)") from exc
+        if (source.action.name, source.frame_start, source.frame_end, source.fps) != (
+                self.action_name, old.frame_start, old.frame_end, old.fps):
+            raise SegmentFailed(f"The action of '{self.obj_name}' changed while segmenting; nothing written")
+        self.prepared.source = source
+        result, report = self._result
+        return finish(obj, scene, self.prepared, result, report)

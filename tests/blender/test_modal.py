@@ -1,0 +1,183 @@
+"""The modal Segment path: the core in a worker thread (operators/job.py), cancel, undo."""
+
+import json
+import time
+
+import pytest
+
+import scene_utils as su
+
+
+@pytest.fixture(scope="module")
+def truth_take():
+    return su.take(seed=1)
+
+
+@pytest.fixture
+def job_mod(ext):
+    import importlib
+    return importlib.import_module(f"{ext.__name__}.operators.job")
+
+
+def _run_to_end(job, limit=120.0):
+    t0 = time.monotonic()
+    seen = []
+    while job.poll(0.02) == "running":
+        seen.append((job.fraction, job.stage))
+        assert time.monotonic() - t0 < limit
+    return seen
+
+
+def test_modal_job_writes_what_the_blocking_operator_writes(fresh, truth_take, job_mod):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    blocking = su.snapshot(bpy)
+    summary = json.loads(action["bs_segment_summary"])
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+
+    job = job_mod.SegmentJob(obj, bpy.context.scene, bpy.context.scene.bs_segment.core_params()).start()
+    seen = _run_to_end(job)
+    assert job.state == "done" and job.fraction == 1.0
+    assert all(0.0 <= f <= 1.0 for f, _ in seen) and [f for f, _ in seen] == sorted(f for f, _ in seen)
+    assert "%" in job.status() and "Esc" in job.status()
+    outcome = job.finish()
+    assert su.snapshot(bpy) == blocking
+    assert json.loads(action["bs_segment_summary"]) == summary == outcome.summary
+
+
+def test_cancel_leaves_the_file_bit_identical(fresh, truth_take, job_mod):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    bpy.context.scene.timeline_markers.new("user", frame=7)
+    before = su.snapshot(bpy)
+    stages = []
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"})
+    real = job._progress
+
+    def slow_progress(fraction, message=""):
+        stages.append(fraction)
+        if len(stages) == 3:
+            time.sleep(0.2)          # the user presses Esc while the core is at work
+        real(fraction, message)
+
+    job._progress = slow_progress
+    job.start()
+    while len(stages) < 3:
+        assert job.poll(0.01) == "running"
+    assert job.cancel() == "cancelled"
+    assert len(stages) <= 4          # the worker stopped at the core's next report
+    assert su.snapshot(bpy) == before
+    with pytest.raises(RuntimeError, match="cancelled"):
+        job.finish()
+    assert su.snapshot(bpy) == before
+    assert "bs_segment_summary" not in action and "bs_segment_output" not in obj
+
+
+def test_cancel_after_the_core_finished_writes_nothing(fresh, truth_take, job_mod):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, _action = su.build_rig(bpy, motion)
+    before = su.snapshot(bpy)
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}).start()
+    _run_to_end(job)
+    assert job.state == "done"
+    assert job.cancel() == "cancelled"
+    assert su.snapshot(bpy) == before
+
+
+def test_bad_input_fails_before_the_worker_starts(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, _action = su.build_rig(bpy, motion)
+    before = su.snapshot(bpy)
+    with pytest.raises(ext.operators.pipeline.SegmentFailed, match="no_such_bone"):
+        job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default", "bones": ["no_such_bone"]})
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default", "theta": 7.0}).start()
+    _run_to_end(job)
+    assert job.state == "failed" and "theta" in job.error
+    assert su.snapshot(bpy) == before
+
+
+def test_action_swapped_while_segmenting_is_not_written(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}).start()
+    other = action.copy()
+    obj.animation_data.action = other
+    before = su.snapshot(bpy)
+    _run_to_end(job)
+    with pytest.raises(ext.operators.pipeline.SegmentFailed, match="changed while segmenting"):
+        job.finish()
+    assert su.snapshot(bpy) == before
+
+
+def test_invoke_without_a_window_blocks_and_is_one_undo_step(fresh, truth_take):
+    """'INVOKE_DEFAULT' in a background session has no window to run modal in: it runs
+    the blocking path, which is one undo step like the modal one."""
+    bpy = fresh
+    motion, _truth = truth_take
+    su.build_rig(bpy, motion)
+    bpy.ops.ed.undo_push(message="rig built")
+    before = su.snapshot(bpy)
+    assert bpy.ops.bsseg.segment_action('INVOKE_DEFAULT') == {'FINISHED'}
+    bpy.ops.ed.undo_push(message="Segment Behaviours")
+    after = su.snapshot(bpy)
+    assert after != before
+    assert bpy.ops.ed.undo() == {'FINISHED'}
+    assert su.snapshot(bpy) == before
+
+
+class _FakeOperator:
+    """Stands in for the operator instance Blender makes, to drive modal() headless."""
+
+    def __init__(self, cls, job):
+        self._job, self._timer, self._area = job, None, None
+        self.reports = []
+        for name in ("modal", "cancel", "_show", "_end"):
+            setattr(self, name, getattr(cls, name).__get__(self))
+
+    def report(self, kind, text):
+        self.reports.append((set(kind), text))
+
+
+def _event(kind, value='NOTHING'):
+    from types import SimpleNamespace
+    return SimpleNamespace(type=kind, value=value)
+
+
+def test_modal_handler_runs_to_finished_on_timer_events(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    seg = ext.operators.segment
+    op = _FakeOperator(seg.BSSEG_OT_segment_action, None)
+    op._job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}).start()
+    op._progress = seg._Progress(bpy.context).__enter__()
+    assert op.modal(bpy.context, _event('MOUSEMOVE')) == {'PASS_THROUGH'}   # the window stays live
+    states = []
+    for _ in range(2000):
+        states.append(op.modal(bpy.context, _event('TIMER')))
+        if states[-1] != {'RUNNING_MODAL'}:
+            break
+        time.sleep(0.01)
+    assert states[-1] == {'FINISHED'}
+    assert op.reports[-1][0] == {'INFO'} and "behaviour" in op.reports[-1][1]
+    assert "bs_segment_summary" in action
+
+
+def test_modal_handler_escape_cancels_and_changes_nothing(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, _action = su.build_rig(bpy, motion)
+    before = su.snapshot(bpy)
+    seg = ext.operators.segment
+    op = _FakeOperator(seg.BSSEG_OT_segment_action, None)
+    op._job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}).start()
+    op._progress = seg._Progress(bpy.context).__enter__()
+    assert op.modal(bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
+    assert op._job.state == "cancelled" and "nothing changed" in op.reports[-1][1]
+    assert su.snapshot(bpy) == before
