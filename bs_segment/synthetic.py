@@ -12,6 +12,7 @@ each side, like the human windows of the CMU ground truth.
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,7 +21,7 @@ from .motion import Joint, Motion
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
-           "cmu_like_motion"]
+           "cmu_like_motion", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
 CMU_DOFS = (
@@ -318,3 +319,81 @@ at the second. The root
     truth = SyntheticTruth(cuts=cuts, windows=[(c - win, c + win) for c in cuts], behaviors=[0, 1, 0],
                            names=["walk", "standing behaviour"], periods=list(base.periods), labels=labels)
     return cmu_like_motion(v, fps, motion.frame_start, f"turn-seed{seed}"), truth
+
+
+#: bone -> (parent, direction, length in ASF units) of the skeleton written with generated takes: the
+#: CMU bones of :data:`CMU_DOFS` (without the dof-less hip joints), CMU-like directions and lengths.
+_ACCLAIM_BONES = {
+    "lfemur": ("root", (0.34, -0.94, 0.0), 7.96), "ltibia": ("lfemur", (0.34, -0.94, 0.0), 7.98),
+    "lfoot": ("ltibia", (0.0, -0.3, 0.95), 2.37), "ltoes": ("lfoot", (0.0, 0.0, 1.0), 1.19),
+    "rfemur": ("root", (-0.34, -0.94, 0.0), 7.96), "rtibia": ("rfemur", (-0.34, -0.94, 0.0), 7.98),
+    "rfoot": ("rtibia", (0.0, -0.3, 0.95), 2.37), "rtoes": ("rfoot", (0.0, 0.0, 1.0), 1.19),
+    "lowerback": ("root", (0.0, 1.0, 0.0), 2.07), "upperback": ("lowerback", (0.0, 1.0, 0.0), 2.07),
+    "thorax": ("upperback", (0.0, 1.0, 0.0), 2.07), "lowerneck": ("thorax", (0.0, 1.0, 0.0), 1.75),
+    "upperneck": ("lowerneck", (0.0, 1.0, 0.0), 1.75), "head": ("upperneck", (0.0, 1.0, 0.0), 1.75),
+    "lclavicle": ("thorax", (0.95, 0.3, 0.0), 3.58), "lhumerus": ("lclavicle", (1.0, 0.0, 0.0), 5.03),
+    "lradius": ("lhumerus", (1.0, 0.0, 0.0), 3.45), "lwrist": ("lradius", (1.0, 0.0, 0.0), 1.72),
+    "lhand": ("lwrist", (1.0, 0.0, 0.0), 0.71), "lfingers": ("lhand", (1.0, 0.0, 0.0), 0.57),
+    "lthumb": ("lwrist", (0.7, 0.0, 0.7), 0.82),
+    "rclavicle": ("thorax", (-0.95, 0.3, 0.0), 3.58), "rhumerus": ("rclavicle", (-1.0, 0.0, 0.0), 5.03),
+    "rradius": ("rhumerus", (-1.0, 0.0, 0.0), 3.45), "rwrist": ("rradius", (-1.0, 0.0, 0.0), 1.72),
+    "rhand": ("rwrist", (-1.0, 0.0, 0.0), 0.71), "rfingers": ("rhand", (-1.0, 0.0, 0.0), 0.57),
+    "rthumb": ("rwrist", (-0.7, 0.0, 0.7), 0.82),
+}
+
+
+def acclaim_skeleton_text():
+    """The ASF skeleton of generated takes (CMU layout, ``length 0.45``, degrees)."""
+    lines = [":version 1.10", ":name bs_segment_synthetic", ":units", "  mass 1.0", "  length 0.45", "  angle deg",
+             ":documentation", "  written by bs_segment.synthetic", ":root", "   order TX TY TZ RX RY RZ",
+             "   axis XYZ", "   position 0 0 0", "   orientation 0 0 0", ":bonedata"]
+    dofs = dict(CMU_DOFS)
+    for i, (bone, (_, direction, length)) in enumerate(_ACCLAIM_BONES.items(), start=1):
+        lines += ["  begin", f"     id {i}", f"     name {bone}",
+                  "     direction " + " ".join(f"{d:g}" for d in direction), f"     length {length:g}",
+                  "     axis 0 0 0 XYZ", "    dof " + " ".join("r" + a for a in dofs[bone]), "  end"]
+    children = {}
+    for bone, (parent, _, _) in _ACCLAIM_BONES.items():
+        children.setdefault(parent, []).append(bone)
+    lines += [":hierarchy", "  begin"] + [f"    {p} {' '.join(c)}" for p, c in children.items()] + ["  end"]
+    return "\n".join(lines) + "\n"
+
+
+def write_acclaim(motion, amc_path, *, asf_path=None):
+    """Write a CMU-layout motion (:func:`cmu_like_motion`) as an AMC file, and the skeleton
+    (:func:`acclaim_skeleton_text`) when ``asf_path`` is given. Frames count from ``frame_start``."""
+    amc_path = str(amc_path)
+    if asf_path is not None:
+        with open(asf_path, "w", encoding="utf-8") as fh:
+            fh.write(acclaim_skeleton_text())
+    cols = []
+    for bone, dofs in CMU_DOFS:
+        n = 6 if bone == "root" else len(dofs)
+        cols.append(bone + " " + " ".join(["{:.4f}"] * n))
+    frame = "{}\n" + "\n".join(cols) + "\n"
+    with open(amc_path, "w", encoding="utf-8") as fh:
+        fh.write(f"#!OML:ASF {os.path.basename(str(asf_path)) if asf_path else 'skeleton.asf'}\n"
+                 ":FULLY-SPECIFIED\n:DEGREES\n")
+        for i, row in enumerate(motion.values):
+            fh.write(frame.format(motion.frame_start + i, *row.tolist()))
+    return amc_path
+
+
+def write_synthetic_library(folder, *, n_takes=6, seconds=30.0, seed=0, fps=120.0, subject="90"):
+    """Write ``n_takes`` generated takes as ``<subject>_NN.amc`` beside ``<subject>.asf`` in ``folder``.
+
+    Take ``k`` (seed ``seed + k``) holds 3 behaviours in clips of 8-12 s, as many as fit in
+    ``seconds``. Returns ``[(amc path, SyntheticTruth), ...]``.
+    """
+    os.makedirs(folder, exist_ok=True)
+    asf = os.path.join(folder, f"{subject}.asf")
+    with open(asf, "w", encoding="utf-8") as fh:
+        fh.write(acclaim_skeleton_text())
+    out = []
+    for k in range(n_takes):
+        clips = max(2, int(round(seconds / 10.0)))
+        motion, truth = make_synthetic_take(seed=seed + k, n_behaviors=3, sequence=[c % 3 for c in range(clips)],
+                                            fps=fps)
+        path = os.path.join(folder, f"{subject}_{k + 1:02d}.amc")
+        out.append((write_acclaim(motion, path), truth))
+    return out
