@@ -1,4 +1,4 @@
-"""Command line: ``python -m bs_segment segment|evaluate|demo ...``.
+"""Command line: ``python -m bs_segment segment|evaluate|library|demo ...`` (also ``bs-segment``).
 
 Exit status 0 on success, 2 on bad input (one ``error:`` line on stderr, no traceback).
 Output files are written through a temporary file and a rename, so a failed run never
@@ -193,6 +193,24 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_library(args):
+    from .library import parse_size, run_library
+
+    if args.dask is not None and not args.dask.strip():
+        raise _UsageError("--dask needs a scheduler address or 'local'")
+    res = run_library(args.sources, args.out, asf=args.asf, fps=args.fps, preset=args.preset,
+                      overrides=_overrides(args), jobs=args.jobs,
+                      max_memory=parse_size(args.max_memory) if args.max_memory else None,
+                      dask=args.dask, retry_failed=args.retry_failed, quiet=args.quiet)
+    print(f"library {res.out}: {len(res.segmented)} segmented, {len(res.skipped)} skipped, {len(res.failed)} failed "
+          f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}")
+    for take, error in res.failed:
+        print(f"  failed {take}: {error}")
+    if res.interrupted:
+        sys.stderr.write("error: interrupted: finished takes are in the index; run again to go on\n")
+    return res.exit_status
+
+
 def build_parser():
     p = _Parser(prog="python -m bs_segment", description="Segment motion capture into behaviours (Behavior String).")
     p.add_argument("--version", action="version", version=f"bs_segment {__version__}")
@@ -217,6 +235,23 @@ def build_parser():
     e.add_argument("--quiet", action="store_true")
     _add_params(e)
     e.set_defaults(func=cmd_evaluate)
+    lib = sub.add_parser("library", help="segment every take of a capture library into reports and one index")
+    lib.add_argument("sources", nargs="+", metavar="SRC", help="take files or folders (recursive): .amc, .bvh, .npy, .csv")
+    lib.add_argument("--out", required=True, metavar="DIR",
+                     help="output folder: a report per take (the source tree mirrored), index.jsonl, clips.csv")
+    lib.add_argument("--asf", help="skeleton for every .amc (default: SUBJECT.asf beside each)")
+    lib.add_argument("--fps", type=float, help="frame rate of array takes (overrides BVH/AMC rates)")
+    lib.add_argument("--jobs", type=int, default=None, metavar="N", help="takes at once (default: the cores)")
+    lib.add_argument("--max-memory", metavar="SIZE",
+                     help="memory the running takes may use together, e.g. 8G (default: 80%% of the free memory); "
+                          "a take that does not fit waits, one that never fits is refused")
+    lib.add_argument("--dask", metavar="ADDRESS",
+                     help="run the takes on a Dask cluster (scheduler address, or 'local' for a LocalCluster "
+                          "of --jobs workers); needs dask.distributed")
+    lib.add_argument("--retry-failed", action="store_true", help="try takes that failed before again")
+    lib.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    _add_params(lib)
+    lib.set_defaults(func=cmd_library)
     d = sub.add_parser("demo", help="run the whole pipeline on a generated take with known answers")
     d.add_argument("--seed", type=int, default=0)
     d.add_argument("--preset", choices=sorted(PRESETS), default="default")
@@ -230,7 +265,7 @@ def main(argv=None):
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
-            raise _UsageError("choose a command: segment, evaluate or demo (see --help)")
+            raise _UsageError("choose a command: segment, evaluate, library or demo (see --help)")
         return args.func(args)
     except _UsageError as exc:
         sys.stderr.write(f"error: {exc} (try --help)\n")
