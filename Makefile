@@ -7,12 +7,20 @@ BPY45_VENV := .venv-bpy45
 BPY50 := 5.0.1
 BPY45 := 4.5.17
 BPY42 := 4.2.23
+# The library command's --dask runs are tested with a local cluster (tests/core/test_library.py)
+DASK := 'dask[distributed]>=2023.1'
 
+.PRECIOUS: %/.dask-done
 .PHONY: demo test test-core test-bpy50 test-bpy45 test-bpy42 blender-binary bench clean
 
 $(CORE_VENV)/.done:
 	$(PY) -m venv $(CORE_VENV)
 	$(CORE_VENV)/bin/pip install -q 'numpy>=1.24' pytest
+	touch $@
+
+# dask.distributed is an optional dependency of the core: added to the venvs that run tests/core
+%/.dask-done: %/.done
+	$*/bin/pip install -q $(DASK)
 	touch $@
 
 $(BPY50_VENV)/.done:
@@ -41,12 +49,12 @@ blender-binary:
 	bash scripts/setup_blender_binary.sh
 
 # The core with the newest numpy (no Blender)
-test-core: $(CORE_VENV)/.done
-	$(CORE_VENV)/bin/python -m pytest -q tests/core
+test-core: $(CORE_VENV)/.done $(CORE_VENV)/.dask-done
+	BSSEG_REQUIRE_DASK=1 $(CORE_VENV)/bin/python -m pytest -q tests/core
 
 # Everything with bpy 5.0.1 (numpy 1.26): core, headless Blender, the real binary
-test-bpy50: $(BPY50_VENV)/.done blender-binary
-	BSSEG_REQUIRE_BPY=1 $(BPY50_VENV)/bin/python -m pytest -q tests
+test-bpy50: $(BPY50_VENV)/.done $(BPY50_VENV)/.dask-done blender-binary
+	BSSEG_REQUIRE_BPY=1 BSSEG_REQUIRE_DASK=1 $(BPY50_VENV)/bin/python -m pytest -q tests
 
 # The Blender tests again with the 4.2 LTS module (legacy actions) and 4.5 LTS (slotted
 # actions before 5.0 removed Action.fcurves)
