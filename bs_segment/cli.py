@@ -150,9 +150,14 @@ def _print_summary(rep):
         cyc = f"{k['cycle_frames']:.1f} frames ({k['cycle_seconds']:.2f} s)" if k["cycle_frames"] else "-"
         print(f"key word {k['word']}: seen {k['count']} times, mean window {cyc}")
     print(f"cuts: {', '.join(map(str, rep['cuts'])) or 'none'}")
+    for b in rep["behaviors"]:
+        cyc = f", cycle {b['cycle_frames']:.1f} frames ({b['cycle_seconds']:.2f} s)" if b["cycle_frames"] else ""
+        n = len(b["clips"])
+        words = ", ".join(dict.fromkeys(rep["segments"][i]["word"] or "-" for i in b["clips"]))
+        print(f"{b['name']}: {n} clip{'s' if n != 1 else ''}, spelled {words}{cyc}")
     for s in rep["segments"]:
         cyc = f", cycle {s['cycle_frames']:.1f} frames" if s["cycle_frames"] else ""
-        print(f"  {s['start']:>6}-{s['end']:<6} behaviour {s['behavior']} ({s['word']}){cyc}")
+        print(f"  {s['start']:>6}-{s['end']:<6} {s['behavior_name']}{cyc}")
     if "evaluation" in rep:
         e = rep["evaluation"]
         print(f"evaluation {e['trial']}: {e['tp']} of {e['reported']} cuts correct, {e['true']} true: "

@@ -21,6 +21,7 @@ from .cuts import cut_points, key_word_cycles, segments_from_cuts
 from .density_peaks import DensityPeaks
 from .errors import MotionError, ParameterError
 from .features import analysis_step, pose_features, speed
+from .given_cuts import check_cuts, segments_at_cuts
 from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
@@ -70,7 +71,7 @@ class Segmentation:
         return None if frames is None else float(frames) / self.fps
 
 
-def segment(motion, *, preset: str = "default", progress=None, fps=None, **params) -> Segmentation:
+def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=None, **params) -> Segmentation:
     """Segment a motion into behaviours.
 
     Parameters
@@ -84,6 +85,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         ``progress(fraction, message)``, called as the work advances.
     fps : float, optional
         Frame rate of an array motion.
+    cuts : sequence of int, optional
+        Use these cuts instead of finding them: 0-based sample rows where clips start
+        (sorted, unique, inside the take). The clips are grouped into behaviours and
+        their cycles measured as usual (``given_cuts.py``).
 
     Returns
     -------
@@ -106,6 +111,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
         raise ParameterError("fps= is only for array motions; a Motion carries its rate")
     report = progress or (lambda f, m: None)
     n = motion.n_frames
+    if cuts is not None:
+        cuts = check_cuts(cuts, n)
     X, names = pose_features(motion, rotation=p["rotation"], bones=p["bones"])
     step = analysis_step(motion.fps, p["analysis_fps"])
     if (n + step - 1) // step < MIN_ANALYSIS_SAMPLES:
@@ -122,7 +129,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
     Xa, va = top.features, top.speed
     look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
     min_keep = max(1, int(round(p["min_segment_seconds"] * motion.fps)))  # the shortest clip, in source frames
-    if p["split_clips"]:
+    if cuts is not None:
+        segments, behaviors = segments_at_cuts(n, cuts, top, step, lone_frames=p["lone_letter_seconds"] * motion.fps,
+                                               join=p["join_clips"], look=look)
+    if p["split_clips"] and cuts is None:
         min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
         segments, behaviors = split_long_clips(
             Xa, va, step, top, min_clip_frames=min_clip,
@@ -131,15 +141,15 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, **param
                                                  min_cluster_seconds=local_min_cluster_seconds(p),
                                                  d_c=LOCAL_CUTOFF_SHARE * res.d_c),
             progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
-    if p["join_clips"]:
+    if p["join_clips"] and cuts is None:
         segments, behaviors = join_steady_neighbors(Xa, va, step, segments, behaviors, alpha=p["alpha"],
                                                     beta=p["beta"], block=p["block"])
         segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
     measured = {}  # clip (start, end) -> cycle, measured once for the transitions and the cycles
-    if p["transition_ratio"] > 0:
+    if p["transition_ratio"] > 0 and cuts is None:
         segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"], min_keep_frames=min_keep,
                                     periods=measured)
-    if p["turn_rate"] > 0:
+    if p["turn_rate"] > 0 and cuts is None:
         segments = give_turns_to_travel(motion, segments, min_rate=p["turn_rate"], min_keep_frames=min_keep,
                                         cycles=lambda sg: known_clip_period(X, motion.fps, sg, measured))
     if p["cycle_rule"] == "self_similarity":

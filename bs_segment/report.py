@@ -19,10 +19,13 @@ Fields (all always present)::
     runs            [{"letter": "A", "start": frame, "length": frames}, ...]
     key_words       [{"word": "AC", "count": 7, "cycle_frames": 186.0, "cycle_seconds": 1.55}, ...]
     cuts            [frame, ...]  first frame of every segment but the first
-    segments        [{"start", "end" (inclusive), "behavior", "word", "cycle_frames", "cycle_seconds"}, ...]
-    behaviors       [{"id", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
+    segments        [{"start", "end" (inclusive), "behavior", "behavior_name", "word", "cycle_frames",
+                      "cycle_seconds"}, ...]
+    behaviors       [{"id", "name", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
     timing_s        {"read"?, "features", "clustering" (with the string analysis), "second_look", ...}
 
+Behaviours are named ``"Behaviour 1"``, ``"Behaviour 2"``, ... (id + 1, in order of first
+appearance); cluster letters appear only in the Behavior String, its runs and the words.
 A key word's ``cycle_frames`` is always the paper's: the mean length of its matched
 windows. A segment's or behaviour's ``cycle_frames`` follows ``params.cycle_rule``: the
 same windows (``"windows"``, the paper) or the lag at which the clip's poses come back
@@ -37,9 +40,14 @@ import json
 import os
 import tempfile
 
-__all__ = ["SCHEMA", "to_report", "write_json_atomic", "write_text_atomic"]
+__all__ = ["SCHEMA", "behavior_name", "to_report", "write_json_atomic", "write_text_atomic"]
 
 SCHEMA = "bs_segment.report/1"
+
+
+def behavior_name(behavior_id):
+    """The name everything shows for a behaviour: ``"Behaviour 1"`` for id 0."""
+    return f"Behaviour {int(behavior_id) + 1}"
 
 
 def _r(x, nd=4):
@@ -69,10 +77,11 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
         "key_words": [{"word": k.word, "count": k.count, "cycle_frames": _r(k.cycle_frames, 2),
                        "cycle_seconds": _r(result.seconds(k.cycle_frames))} for k in result.key_words],
         "cuts": [int(c) + f0 for c in result.cuts],
-        "segments": [{"start": s.start + f0, "end": s.end + f0, "behavior": s.behavior, "word": s.word,
+        "segments": [{"start": s.start + f0, "end": s.end + f0, "behavior": s.behavior,
+                      "behavior_name": behavior_name(s.behavior), "word": s.word,
                       "cycle_frames": _r(s.cycle_frames, 2), "cycle_seconds": _r(result.seconds(s.cycle_frames))}
                      for s in result.segments],
-        "behaviors": [{"id": b.id, "word": b.word, "clips": list(b.clips), "cycle_frames": _r(b.cycle_frames, 2),
+        "behaviors": [{"id": b.id, "name": behavior_name(b.id), "word": b.word, "clips": list(b.clips), "cycle_frames": _r(b.cycle_frames, 2),
                        "cycle_seconds": _r(result.seconds(b.cycle_frames))} for b in result.behaviors],
         "timing_s": {k: round(v, 4) for k, v in {**(timing or {}), **result.timing_s}.items()},
     }

@@ -10,7 +10,8 @@ import json
 
 import bpy
 import numpy as np
-from bpy.props import StringProperty
+from bpy.props import EnumProperty
+from mathutils import Euler, Quaternion
 
 from . import compat, output
 
@@ -122,7 +123,7 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
         clips = []
         for beh in summary["behaviors"]:
             for k, (start, end) in enumerate(beh["clips"], 1):
-                clips.append((beh["letter"], k, start, end))
+                clips.append((beh["name"], k, start, end))
         if not clips:
             self.report({'ERROR'}, "The segmentation has no clips")
             return {'CANCELLED'}
@@ -130,7 +131,7 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
         _remove_previous(source.name, "clip")
         for (let, k, start, end), per_curve in zip(clips, keys):
             tag = {"source": source.name, "kind": "clip", "behavior": let, "start": start, "end": end}
-            action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} {let}{k}", tag)
+            action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} {output.strip_name(let, k)}", tag)
             for fc, data in per_curve:
                 group = fc.group.name if fc.group else ""
                 dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, group)
@@ -143,55 +144,159 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
         return {'FINISHED'}
 
 
+def _summary_of(context):
+    obj = context.active_object
+    action = obj.animation_data.action if obj is not None and obj.animation_data else None
+    return output.load_summary(action) if action is not None else None
+
+
+_BEHAVIOR_ITEMS, _CLIP_ITEMS = [], []      # Blender needs the dynamic items' strings kept alive
+
+
+def _behavior_items(_self, context):
+    summary = _summary_of(context) or {"behaviors": []}
+    items = [('AUTO', "Longest with a cycle", "The behaviour with the most frames that has a cycle length")]
+    for b in summary["behaviors"]:
+        cyc = f"cycle {b['cycle_frames']:.1f} frames" if b.get("cycle_frames") else "no cycle"
+        n = len(b["clips"])
+        items.append((str(b["number"]), b["name"], f"{n} clip{'s' if n != 1 else ''}, {cyc}"))
+    _BEHAVIOR_ITEMS[:] = items
+    return items
+
+
+def _clip_items(self, context):
+    summary = _summary_of(context) or {"behaviors": [], "segments": []}
+    beh = _chosen_behavior(summary, self.behavior)
+    items = [('LONGEST', "Longest clip", "The behaviour's longest clip")]
+    if beh is not None:
+        for k, (start, end) in enumerate(beh["clips"], 1):
+            items.append((str(k), f"Clip {k}: {start}-{end}", f"Frames {start} to {end}"))
+    _CLIP_ITEMS[:] = items
+    return items
+
+
+def _chosen_behavior(summary, key):
+    cyclic = [b for b in summary["behaviors"] if b.get("cycle_frames") and b["clips"]]
+    if key == 'AUTO' or not key:
+        return max(cyclic, key=lambda b: sum(e - s + 1 for s, e in b["clips"])) if cyclic else None
+    return next((b for b in summary["behaviors"] if str(b["number"]) == key), None)
+
+
+def _rotation_curves(obj, fcurves):
+    """bone -> (rotation mode, {index: fcurve}) for the bones whose rotation is keyed."""
+    out = {}
+    for fc in fcurves:
+        path = fc.data_path
+        if not path.startswith('pose.bones["'):
+            continue
+        bone, _, prop = path[len('pose.bones["'):].partition('"].')
+        if prop not in ("rotation_quaternion", "rotation_euler", "rotation_axis_angle"):
+            continue
+        pb = obj.pose.bones.get(bone)
+        if pb is None:
+            continue
+        mode = {"rotation_quaternion": 'QUATERNION', "rotation_axis_angle": 'AXIS_ANGLE'}.get(prop, pb.rotation_mode)
+        if prop == "rotation_euler" and mode in ('QUATERNION', 'AXIS_ANGLE'):
+            mode = 'XYZ'
+        out.setdefault(bone, (mode, {}))[1][fc.array_index] = fc
+    return out
+
+
+def _quat(mode, curves, frame, rest):
+    vals = list(rest)
+    for i, fc in curves.items():
+        if i < len(vals):
+            vals[i] = fc.evaluate(frame)
+    if mode == 'QUATERNION':
+        return Quaternion(vals).normalized()
+    if mode == 'AXIS_ANGLE':
+        return Quaternion(vals[1:4], vals[0])
+    return Euler(vals, mode).to_quaternion()
+
+
+def loop_quality(obj, fcurves, first, last):
+    """How well frames ``first`` .. ``last`` loop: the largest rotation of any bone between the
+    pose at ``last`` and at ``first`` (pose mismatch), and between its per-frame rotation
+    leaving ``first`` and arriving at ``last`` (velocity mismatch), both in degrees, with
+    the bones where they are largest."""
+    import math
+    pose = vel = 0.0
+    pose_bone = vel_bone = ""
+    for bone, (mode, curves) in _rotation_curves(obj, fcurves).items():
+        rest = (1.0, 0.0, 0.0, 0.0) if mode in ('QUATERNION', 'AXIS_ANGLE') else (0.0, 0.0, 0.0)
+        if mode == 'AXIS_ANGLE':
+            rest = (0.0, 0.0, 1.0, 0.0)
+        q0, q1 = _quat(mode, curves, first, rest), _quat(mode, curves, first + 1, rest)
+        p0, p1 = _quat(mode, curves, last - 1, rest), _quat(mode, curves, last, rest)
+        d_pose = math.degrees(q0.rotation_difference(p1).angle)
+        d_pose = min(d_pose, 360.0 - d_pose)
+        leave, arrive = q0.rotation_difference(q1), p0.rotation_difference(p1)
+        d_vel = math.degrees(leave.rotation_difference(arrive).angle)
+        d_vel = min(d_vel, 360.0 - d_vel)
+        if d_pose > pose:
+            pose, pose_bone = d_pose, bone
+        if d_vel > vel:
+            vel, vel_bone = d_vel, bone
+    return {"pose_deg": pose, "pose_bone": pose_bone, "velocity_deg": vel, "velocity_bone": vel_bone}
+
+
 class BSSEG_OT_extract_cycle(bpy.types.Operator):
-    """Make one loopable cycle of a behaviour into its own cyclic action"""
+    """Make one loopable cycle of a behaviour into its own cyclic action, and say how well it loops"""
     bl_idname = "bsseg.extract_cycle"
     bl_label = "Extract Cycle"
     bl_options = {'REGISTER', 'UNDO'}
 
-    behavior: StringProperty(
+    behavior: EnumProperty(
         name="Behaviour",
-        description="Letter of the behaviour (its NLA track 'Behavior X'); empty = the longest cyclic one",
-        default="",
+        description="The behaviour whose cycle is extracted (as named in the clip list)",
+        items=_behavior_items,
+    )
+    clip: EnumProperty(
+        name="Clip",
+        description="The clip the cycle is taken from (its middle), with that clip's own cycle length",
+        items=_clip_items,
     )
 
     @classmethod
     def poll(cls, context):
         return _segmented_poll(cls, context)
 
+    def invoke(self, context, _event):
+        return context.window_manager.invoke_props_dialog(self)
+
     def execute(self, context):
         obj = context.active_object
         source = obj.animation_data.action
         summary = output.load_summary(source)
-        cyclic = [b for b in summary["behaviors"] if b.get("cycle_frames") and b["clips"]]
-        if self.behavior:
-            beh = next((b for b in summary["behaviors"] if b["letter"] == self.behavior.strip().upper()), None)
-            if beh is None:
-                self.report({'ERROR'}, f"No behaviour '{self.behavior}' in the segmentation")
-                return {'CANCELLED'}
-            if beh not in cyclic:
-                self.report({'ERROR'}, f"Behaviour {beh['letter']} has no cycle length")
-                return {'CANCELLED'}
-        elif cyclic:
-            beh = max(cyclic, key=lambda b: sum(e - s + 1 for s, e in b["clips"]))
-        else:
+        beh = _chosen_behavior(summary, self.behavior)
+        if beh is None:
             self.report({'ERROR'}, "No behaviour of this segmentation has a cycle length")
             return {'CANCELLED'}
-        start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
+        if not beh.get("cycle_frames") or not beh["clips"]:
+            self.report({'ERROR'}, f"{beh['name']} has no cycle length")
+            return {'CANCELLED'}
+        if self.clip == 'LONGEST':
+            k = max(range(len(beh["clips"])), key=lambda i: beh["clips"][i][1] - beh["clips"][i][0])
+        else:
+            k = int(self.clip) - 1
+        start, end = beh["clips"][k]
         # that clip's own cycle where the segmentation measured one, else the behaviour's
         own = next((s.get("cycle_frames") for s in summary.get("segments", []) if s["start"] == start), None)
-        length = max(2, int(round(own or beh["cycle_frames"])))
+        figure = own or beh["cycle_frames"]
+        length = max(2, int(round(figure)))
         if end - start < length:
-            self.report({'ERROR'}, f"The clips of behaviour {beh['letter']} are shorter than one cycle ({length} frames)")
+            self.report({'ERROR'}, f"Clip {k + 1} of {beh['name']} is shorter than one cycle ({length} frames)")
             return {'CANCELLED'}
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
         first = start + (end - start - length) // 2          # a cycle from the middle of the clip
         frames = np.arange(first, first + length + 1, dtype=np.float64)
         values = [(fc, np.array([fc.evaluate(f) for f in frames])) for fc in fcurves]
+        quality = loop_quality(obj, fcurves, first, first + length)
         _remove_previous(source.name, "cycle")
-        tag = {"source": source.name, "kind": "cycle", "behavior": beh["letter"],
-               "start": int(first), "end": int(first + length)}
-        action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['letter']}", tag)
+        tag = {"source": source.name, "kind": "cycle", "behavior": beh["name"], "clip": k + 1,
+               "start": int(first), "end": int(first + length), "cycle_frames": figure,
+               "loop_pose_deg": round(quality["pose_deg"], 3), "loop_velocity_deg": round(quality["velocity_deg"], 3)}
+        action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['name']}", tag)
         xs = frames - first + 1.0
         for fc, ys in values:
             ys = ys.copy()
@@ -206,8 +311,24 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         action.frame_start = 1
         action.frame_end = 1 + length
         action.use_cyclic = True
-        self.report({'INFO'}, f"Cycle of behaviour {beh['letter']}: {length} frames in '{action.name}'")
+        self.report({'INFO'}, f"{beh['name']}: {cycle_note(beh, own, length, k + 1)}; "
+                              f"{seam_note(quality)}; in '{action.name}'")
         return {'FINISHED'}
+
+
+def cycle_note(beh, own, length, k):
+    """The cycle figure, said the way the panel says it, and why the two may differ."""
+    panel = beh["cycle_frames"]
+    n = len(beh["clips"])
+    if own is None or n == 1 or abs(own - panel) < 0.05:
+        return f"{length} frames (the panel's {panel:.1f}, to whole frames)"
+    return (f"{length} frames, clip {k}'s own cycle ({own:.1f}); the panel's {panel:.1f} is the mean "
+            f"over the behaviour's {n} clips")
+
+
+def seam_note(quality):
+    return (f"loop seam: pose {quality['pose_deg']:.1f} deg ({quality['pose_bone'] or '-'}), "
+            f"velocity {quality['velocity_deg']:.1f} deg/frame ({quality['velocity_bone'] or '-'})")
 
 
 classes = (BSSEG_OT_split_to_actions, BSSEG_OT_extract_cycle)

@@ -27,7 +27,7 @@ class SegmentJob:
     ``error`` holds the one-line message) or ``"cancelled"``.
     """
 
-    def __init__(self, obj, scene, params):
+    def __init__(self, obj, scene, params, *, before_write=None):
         self.obj_name = obj.name if obj is not None else ""
         self.scene_name = scene.name
         self.prepared = prepare(obj, scene, params)    # SegmentFailed on bad input, nothing started
@@ -36,6 +36,7 @@ class SegmentJob:
         self.stage = "reading the action"
         self.state = "new"
         self.error = None
+        self.before_write = before_write      # before_write(obj, scene), main thread, just before writing
         self._cancel = threading.Event()
         self._thread = None
         self._result = None
@@ -110,4 +111,6 @@ class SegmentJob:
             raise SegmentFailed(f"The action of '{self.obj_name}' changed while segmenting; nothing written")
         self.prepared.source = source
         result, report = self._result
+        if self.before_write is not None:
+            self.before_write(obj, scene)
         return finish(obj, scene, self.prepared, result, report)

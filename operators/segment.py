@@ -62,33 +62,18 @@ class _Progress:
         return False
 
 
-class BSSEG_OT_segment_action(bpy.types.Operator):
-    """Segment the active armature's action into behaviours: markers at cuts, one NLA track per behaviour"""
-    bl_idname = "bsseg.segment_action"
-    bl_label = "Segment Behaviours"
-    bl_options = {'REGISTER', 'UNDO'}
+class ModalSegment:
+    """The modal half of an operator that runs a :class:`SegmentJob` (Segment, Update from Markers)."""
 
-    @classmethod
-    def poll(cls, context):
-        return _armature_poll(cls, context)
+    def done_message(self, outcome):
+        return outcome.message()
 
-    def execute(self, context):
-        settings = context.scene.bs_segment
-        obj = context.active_object
-        with _Progress(context) as progress:
-            try:
-                outcome = segment_object(obj, context.scene, settings.core_params(), progress=progress)
-            except SegmentFailed as exc:
-                self.report({'ERROR'}, str(exc))
-                return {'CANCELLED'}
-        self.report({'INFO'}, outcome.message())
-        return {'FINISHED'}
-
-    def invoke(self, context, _event):
+    def start_job(self, context, make_job):
+        """``invoke`` of a modal segmentation: ``make_job()`` gives the :class:`SegmentJob`."""
         if context.window is None or bpy.app.background:
             return self.execute(context)
         try:
-            self._job = SegmentJob(context.active_object, context.scene, context.scene.bs_segment.core_params())
+            self._job = make_job()
         except SegmentFailed as exc:
             self.report({'ERROR'}, str(exc))
             return {'CANCELLED'}
@@ -122,7 +107,7 @@ class BSSEG_OT_segment_action(bpy.types.Operator):
             except SegmentFailed as exc:
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
-            self.report({'INFO'}, outcome.message())
+            self.report({'INFO'}, self.done_message(outcome))
             return {'FINISHED'}
         self.report({'ERROR'}, job.error or f"Segmentation {state}")
         return {'CANCELLED'}
@@ -150,6 +135,29 @@ class BSSEG_OT_segment_action(bpy.types.Operator):
         self._progress.__exit__(None, None, None)
         self._show(context, None)
 
+
+
+class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
+    """Segment the active armature's action into behaviours: markers at cuts, one NLA track per behaviour"""
+    bl_idname = "bsseg.segment_action"
+    bl_label = "Segment Behaviours"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    @classmethod
+    def poll(cls, context):
+        return _armature_poll(cls, context)
+
+    def execute(self, context):
+        settings = context.scene.bs_segment
+        obj = context.active_object
+        with _Progress(context) as progress:
+            try:
+                outcome = segment_object(obj, context.scene, settings.core_params(), progress=progress)
+            except SegmentFailed as exc:
+                self.report({'ERROR'}, str(exc))
+                return {'CANCELLED'}
+        self.report({'INFO'}, outcome.message())
+        return {'FINISHED'}
 
 class BSSEG_OT_clear_segmentation(bpy.types.Operator):
     """Remove the markers, NLA tracks and stored results this extension wrote for the active armature"""

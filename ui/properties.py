@@ -2,7 +2,8 @@
 """Scene settings of the Segment operator (``scene.bs_segment``)."""
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, PointerProperty, StringProperty
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty, PointerProperty,
+                       StringProperty)
 
 from ..bs_segment import presets as _presets
 
@@ -24,60 +25,85 @@ def _on_preset(self, _context):
         self.neighbor_share = float(values["neighbor_share"]) * 100.0
     fps = values.get("analysis_fps")
     self.analysis_fps = float(fps) if fps else 0.0
+    if values.get("min_segment_seconds") is not None:
+        self.min_segment_seconds = float(values["min_segment_seconds"])
+
+
+_DEFAULTS = _preset_values("default")
 
 
 class BSSEG_PG_settings(bpy.types.PropertyGroup):
     preset: EnumProperty(
         name="Preset",
-        description="Parameter set of the core",
+        description="Starting values for the analysis: Default is the benchmarked setting, "
+                    "Paper the published method as written",
         items=(
-            ('default', "Default", "Rotation vectors, every density peak beyond d_c with 3 s of frames, "
-                                   "behaviour units, a second look at long clips, cycles read from the poses "
-                                   "(the benchmarked setting)"),
+            ('default', "Default", "The benchmarked setting: compares the bones' rotations, ignores pose "
+                                   "groups shorter than 3 s, looks again at long clips and reads each clip's "
+                                   "cycle from its poses"),
             ('paper', "Paper", "The paper's method literally: raw Euler angles at the source rate"),
         ),
         default='default',
         update=_on_preset,
     )
+    n_cuts: IntProperty(
+        name="Number of Cuts",
+        description="Cut the action into exactly this many + 1 clips; 0 = let the analysis decide (automatic)",
+        default=0, min=0, soft_max=50,
+    )
+    min_segment_seconds: FloatProperty(
+        name="Shortest Clip",
+        description="A clip shorter than this joins a neighbour; raise it when a behaviour is cut into pieces, "
+                    "lower it to keep brief behaviours",
+        default=float(_DEFAULTS.get("min_segment_seconds") or 3.0), min=0.0, soft_max=20.0, unit='TIME_ABSOLUTE',
+    )
     use_custom: BoolProperty(
-        name="Override Preset",
-        description="Pass the values below to the core instead of the preset's own",
+        name="Use Expert Values",
+        description="Pass the values below to the analysis instead of the preset's own "
+                    "(for reproducing the paper or experimenting; the preset is the benchmarked setting)",
         default=False,
     )
     analysis_fps: FloatProperty(
         name="Analysis Rate",
-        description="Samples per second the core analyses (0 = the action's frame rate)",
+        description="Poses per second the analysis looks at (0 = every frame of the action); lower is faster",
         default=120.0, min=0.0, max=1000.0, soft_max=240.0,
     )
     neighbor_share: FloatProperty(
-        name="d_c Share",
-        description="Cutoff distance rule: share of all pairwise distances below d_c, in percent",
+        name="Neighbourhood Size",
+        description="How close two poses must be to count as neighbours, as the share of all pose pairs "
+                    "that are that close (the paper's d_c rule); larger = fewer, broader pose groups",
         default=1.0, min=0.01, max=49.9, subtype='PERCENTAGE',
     )
     theta: FloatProperty(
-        name="θ",
-        description="Gap threshold on the normalised decision value gamma (the paper's centre rule only)",
+        name="Group Threshold",
+        description="How distinct a pose must be to start a pose group of its own (the paper's theta; "
+                    "the Paper preset only); lower = more groups",
         default=0.05, min=0.0001, max=0.9999, precision=4,
     )
     alpha: FloatProperty(
-        name="α",
-        description="Weight of the pose distance in the frame distance (Eq. 2)",
+        name="Pose Weight",
+        description="How much the difference of the poses counts when comparing two frames (the paper's alpha)",
         default=1.0, min=0.001, soft_max=10.0,
     )
     beta: FloatProperty(
-        name="β",
-        description="Weight of the speed difference in the frame distance (Eq. 2)",
+        name="Speed Weight",
+        description="How much the difference of the motion's speed counts when comparing two frames "
+                    "(the paper's beta)",
         default=0.0, min=0.0, soft_max=10.0,
     )
     bones: StringProperty(
         name="Bones",
-        description="Comma-separated bone names to use (empty = every keyed bone except the root)",
+        description="Comma-separated names of the bones to look at (empty = every keyed bone except the root)",
         default="",
     )
 
     def core_params(self):
         """Keyword arguments for ``bs_segment.segment``."""
         params = {"preset": self.preset}
+        if "n_cuts" in _presets.PARAMETERS:
+            params["n_cuts"] = int(self.n_cuts)
+        if abs(self.min_segment_seconds - float(_preset_values(self.preset).get("min_segment_seconds") or 0)) > 1e-9:
+            params["min_segment_seconds"] = float(self.min_segment_seconds)
         if self.use_custom:
             params.update(
                 analysis_fps=(self.analysis_fps or None),
@@ -92,15 +118,61 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         return params
 
 
-classes = (BSSEG_PG_settings,)
+def _on_rename(self, context):
+    """A behaviour name edited in the clip list: rename the behaviour everywhere."""
+    from ..operators import output
+    obj = self.id_data
+    if obj is None or obj.animation_data is None or obj.animation_data.action is None:
+        return
+    output.rename_behavior(obj, self.number, self.name)
+
+
+def _on_active_clip(self, context):
+    """A row clicked in the clip list: jump to the clip and select its strip."""
+    from ..operators import output
+    strip = output.show_clip(self, context, self.bs_segment_clip_index)
+    screen = getattr(context, "screen", None)
+    if strip is None or screen is None or context.window is None:
+        return
+    for area in screen.areas:                       # frame the strip in every NLA editor shown
+        region = next((r for r in area.regions if r.type == 'WINDOW'), None)
+        if area.type == 'NLA_EDITOR' and region is not None:
+            try:
+                with context.temp_override(window=context.window, area=area, region=region):
+                    bpy.ops.nla.view_selected()
+            except (RuntimeError, TypeError):
+                pass
+
+
+class BSSEG_PG_clip(bpy.types.PropertyGroup):
+    """One row of the clip list (filled from the stored summary, see operators/output.py)."""
+    name: StringProperty(
+        name="Behaviour",
+        description="Name of this clip's behaviour: edit it to rename the behaviour's track, strips and markers "
+                    "(the name is kept when Segment runs again and finds the behaviour again)",
+        update=_on_rename,
+    )
+    number: IntProperty(name="Behaviour Number", description="Behaviours are numbered in order of first appearance")
+    start: IntProperty(name="Start", description="First frame of the clip")
+    end: IntProperty(name="End", description="Last frame of the clip")
+    seconds: FloatProperty(name="Seconds", description="Length of the clip in seconds")
+    cycle_frames: FloatProperty(name="Cycle", description="The clip's own cycle length in frames (0: no cycle)")
+
+
+classes = (BSSEG_PG_settings, BSSEG_PG_clip)
 _register, _unregister = bpy.utils.register_classes_factory(classes)
 
 
 def register():
     _register()
     bpy.types.Scene.bs_segment = PointerProperty(type=BSSEG_PG_settings)
+    bpy.types.Object.bs_segment_clips = CollectionProperty(type=BSSEG_PG_clip)
+    bpy.types.Object.bs_segment_clip_index = IntProperty(
+        name="Active Clip", description="Click a clip to jump to it and select its strip", update=_on_active_clip)
 
 
 def unregister():
+    del bpy.types.Object.bs_segment_clip_index
+    del bpy.types.Object.bs_segment_clips
     del bpy.types.Scene.bs_segment
     _unregister()

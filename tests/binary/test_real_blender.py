@@ -316,7 +316,8 @@ def test_saved_nla_tracks_one_strip_per_clip(segmented):
     assert len(user) == 1 and [st["name"] for st in user[0]["strips"]] == ["User Strip"], tracks
     ours = [t for t in tracks if t["name"] != "User Track"]
     assert len(ours) == len(rep["behaviors"]), [t["name"] for t in ours]
-    assert [t["name"] for t in ours] == [f"Behavior {chr(65 + i)}" for i in range(len(ours))]
+    assert [t["name"] for t in ours] == [f"Behaviour {i + 1}" for i in range(len(ours))]
+    assert [t["name"] for t in ours] == [b["name"] for b in rep["behaviors"]]
     # Each track's strips are exactly the clips of one behaviour of the report.
     want = sorted(sorted((int(seg["start"]), int(seg["end"])) for seg in rep["segments"] if seg["behavior"] == b["id"])
                   for b in rep["behaviors"])
@@ -488,7 +489,7 @@ def test_batch_imports_and_segments_cmu86_01(installed):
     rig = back["objects"][rigs[0]]
     assert rig["action"] == entry["action"]
     assert sorted(f for _, f in back["scene"]["markers"]) == sorted(rep["cuts"])
-    ours = [t for t in rig["tracks"] if t["name"].startswith("Behavior ")]
+    ours = [t for t in rig["tracks"] if t["name"].startswith("Behaviour ")]
     assert len(ours) == len(rep["behaviors"])
     assert sorted((round(st["action_frame_start"]) for t in ours for st in t["strips"])) == \
         sorted(int(seg["start"]) for seg in rep["segments"])

@@ -179,12 +179,26 @@ def snapshot(bpy):
     return state
 
 
+def _record(obj):
+    import json
+    raw = obj.get("bs_segment_output")
+    return json.loads(raw) if raw else {}
+
+
 def own_tracks(obj):
-    return [t for t in obj.animation_data.nla_tracks if t.name.startswith("Behavior ")]
+    """The NLA tracks the extension recorded as its own."""
+    names = set(_record(obj).get("tracks", []))
+    return [t for t in obj.animation_data.nla_tracks if t.name in names]
 
 
-def own_markers(markers):
-    return [m for m in markers if m.name.startswith("BS ")]
+def own_markers(markers, obj=None):
+    """The markers the extension recorded (by name and frame) for ``obj`` (default: the active object)."""
+    import bpy
+    obj = obj or bpy.context.active_object
+    rec = _record(obj)
+    key = "pose_markers" if markers.bl_rna.identifier == "ActionPoseMarkers" else "timeline_markers"
+    want = {(n, int(f)) for n, f in rec.get(key, [])}
+    return [m for m in markers if (m.name, int(m.frame)) in want]
 
 
 def close(a, b, tol=1e-6):

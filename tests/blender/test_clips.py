@@ -62,8 +62,9 @@ def test_extract_cycle_is_a_closed_cyclic_action(segmented):
     bpy, obj, action, summary = segmented
     digest = su.fcurve_digest(action)
     beh = next(b for b in summary["behaviors"] if b["cycle_frames"])
-    assert bpy.ops.bsseg.extract_cycle(behavior=beh["letter"]) == {'FINISHED'}
+    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"])) == {'FINISHED'}
     (act, tag), = _tagged(bpy, "cycle")
+    assert tag["behavior"] == beh["name"]
     start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
     # the cycle of the longest clip itself (the behaviour's is a mean over its clips)
     own = next(s["cycle_frames"] for s in summary["segments"] if s["start"] == start)
@@ -79,8 +80,8 @@ def test_extract_cycle_is_a_closed_cyclic_action(segmented):
         assert first[1] == last[1] and (first[0], last[0]) == (1, 1 + length)
         assert fc.evaluate(1 + length + 3) == pytest.approx(fc.evaluate(4))   # it loops
     assert su.fcurve_digest(action) == digest
-    with pytest.raises(RuntimeError, match="No behaviour 'Q'"):
-        bpy.ops.bsseg.extract_cycle(behavior="Q")
+    with pytest.raises(TypeError):
+        bpy.ops.bsseg.extract_cycle(behavior="Q")                   # not one of the dropdown's items
 
 
 def test_clip_operators_need_a_segmentation(fresh):

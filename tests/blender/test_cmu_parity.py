@@ -33,6 +33,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import scene_utils as su
+
 import bs_segment as bs
 from bs_segment.evaluate import precision_recall, read_ground_truth
 
@@ -78,7 +80,7 @@ def blender_result(bpy, ia, cmu, take, preset, rotation_mode):
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
     t_segment = time.perf_counter() - t0
     summary = json.loads(obj.animation_data.action["bs_segment_summary"])
-    markers = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("BS "))
+    markers = sorted(m.frame for m in su.own_markers(scene.timeline_markers))
     assert markers == summary["cuts"]
     return summary, t_import, t_segment
 

@@ -137,7 +137,7 @@ class _FakeOperator:
     def __init__(self, cls, job):
         self._job, self._timer, self._area = job, None, None
         self.reports = []
-        for name in ("modal", "cancel", "_show", "_end"):
+        for name in ("modal", "cancel", "_show", "_end", "done_message"):
             setattr(self, name, getattr(cls, name).__get__(self))
 
     def report(self, kind, text):

@@ -1,6 +1,7 @@
 """The panels draw the stored results (drawn into a recording layout: no UI headless)."""
 
 import json
+import re
 
 import scene_utils as su
 
@@ -10,6 +11,8 @@ class RecordingLayout:
 
     def __init__(self):
         self.labels, self.operators, self.props = [], [], []
+
+        self.lists = []
 
     def __getattr__(self, name):
         if name in ("row", "column", "box", "split"):
@@ -21,6 +24,11 @@ class RecordingLayout:
 
     def operator(self, idname, **_kw):
         self.operators.append(idname)
+        return type("OperatorProps", (), {})()
+
+    def template_list(self, list_id, _id, data, prop, active_data, active_prop, **_kw):
+        assert hasattr(data, prop) and hasattr(active_data, active_prop)
+        self.lists.append((list_id, len(getattr(data, prop))))
 
     def prop(self, data, name, **_kw):
         assert hasattr(data, name), name
@@ -38,24 +46,65 @@ def test_settings_panel_offers_parameters_and_operators(fresh, ext):
     bpy = fresh
     su.build_rig(bpy, su.take(seed=1)[0])
     lay = _draw(ext, bpy.context, "draw_settings")
-    assert {"preset", "analysis_fps", "neighbor_share", "theta", "alpha", "beta", "bones"} <= set(lay.props)
-    assert lay.operators == ["bsseg.segment_action", "bsseg.split_to_actions",
-                             "bsseg.extract_cycle", "bsseg.clear_segmentation"]
+    # in view: the preset, the count and the shortest clip; the expert values are folded away
+    assert {"preset", "n_cuts", "min_segment_seconds", "bones"} <= set(lay.props)
+    assert not {"analysis_fps", "neighbor_share", "theta", "alpha", "beta"} & set(lay.props)
+    assert lay.operators == ["bsseg.segment_action", "bsseg.clear_segmentation"]
     assert "RigAction" in lay.labels
+    expert = _draw(ext, bpy.context, "draw_expert")
+    assert {"use_custom", "analysis_fps", "neighbor_share", "theta", "alpha", "beta"} <= set(expert.props)
+    panels = ext.ui.panels
+    assert [c.bl_options for c in panels.classes if c.__name__.endswith("_expert")] == [{'DEFAULT_CLOSED'}] * 2
+    # every label a user reads is plain language, and every property says what it does
+    props = bpy.context.scene.bs_segment.bl_rna.properties
+    for name in ("preset", "n_cuts", "min_segment_seconds", "bones", "use_custom", "analysis_fps", "neighbor_share",
+                 "theta", "alpha", "beta"):
+        label = props[name].name
+        assert label.isascii() and "_" not in label and "d_c" not in label, label
+        assert len(props[name].description) > 30, name
 
 
-def test_results_panel_shows_string_words_cycles_and_clusters(fresh, ext):
+def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fresh, ext):
     bpy = fresh
-    _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
     assert _draw(ext, bpy.context, "draw_results").labels == ["Not segmented yet"]
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
     summary = json.loads(action["bs_segment_summary"])
-    labels = _draw(ext, bpy.context, "draw_results").labels
+    lay = _draw(ext, bpy.context, "draw_results")
+    labels = lay.labels
+    assert lay.lists == [("BSSEG_UL_clips", len(summary["segments"]))]
+    assert {"bsseg.update_from_markers", "bsseg.merge_behaviors", "bsseg.split_behavior",
+            "bsseg.copy_behavior_string", "bsseg.extract_cycle"} <= set(lay.operators)
     first = labels.index("Behavior String") + 1
-    last = next(i for i, l in enumerate(labels) if l.startswith("Clusters:"))
-    assert "".join(labels[first:last]) == summary["behavior_string"]
-    assert f"Clusters: {summary['n_clusters']}   Cuts: {len(summary['cuts'])}" in labels
-    for kw in summary["key_words"]:
-        assert any(l.startswith(f"{kw['word']}  x{kw['count']}  window {kw['cycle_frames']:.1f} fr / ") for l in labels)
+    last = next(i for i, l in enumerate(labels) if "cluster letters" in l)
+    lines = labels[first:last]
+    assert "".join(lines) == summary["behavior_string"]
+    assert len(lines) > 1 and all(re.fullmatch(r"(?:[A-Za-z]\d+)+", line) for line in lines)   # no run broken
+    assert f"{len(summary['behaviors'])} behaviours, {len(summary['cuts'])} cuts" in labels[0]
     for beh in summary["behaviors"]:
-        assert any(l.startswith(f"{beh['letter']}: {beh['word']}") for l in labels)
+        words = ", ".join(beh["words"])
+        assert any(l.startswith(f"{beh['name']}: {words}") for l in labels)
+    # cluster letters appear only in the string box: no other label holds a behaviour letter
+    assert not any(l.startswith(("A:", "B:", "C:")) for l in labels)
+
+
+def test_string_wraps_on_run_boundaries_to_the_width(ext):
+    wrap = ext.ui.panels.wrap_runs
+    text = "A512C84B1200A3D77"
+    assert wrap(text, 8) == ["A512C84", "B1200A3", "D77"]
+    assert wrap(text, 100) == [text]
+    assert wrap("A123456789", 4) == ["A123456789"]                   # a long run stays whole
+    assert wrap("", 10) == []
+
+
+def test_copy_puts_the_whole_string_on_the_clipboard(fresh):
+    bpy = fresh
+    _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    wm = bpy.context.window_manager
+    wm.clipboard = "probe"
+    if wm.clipboard != "probe":
+        import pytest
+        pytest.skip("this background session has no clipboard (the real-window test copies)")
+    assert bpy.ops.bsseg.copy_behavior_string() == {'FINISHED'}
+    assert wm.clipboard == json.loads(action["bs_segment_summary"])["behavior_string"]

@@ -26,29 +26,32 @@ def _check_segmentation(bpy, obj, action, truth):
     for m, (lo, hi) in zip(markers, windows):
         assert lo <= m.frame <= hi, (m.name, m.frame, lo, hi)
     assert sorted((m.name, m.frame) for m in action.pose_markers) == sorted((m.name, m.frame) for m in markers)
-    # the true behaviours are A B C A: 3 tracks, A holds the 2 clips of behaviour 0
+    # the true behaviours are A B C A: 3 tracks, Behaviour 1 holds the 2 clips of the first
     tracks = su.own_tracks(obj)
-    assert [t.name for t in tracks] == ["Behavior A", "Behavior B", "Behavior C"]
+    assert [t.name for t in tracks] == ["Behaviour 1", "Behaviour 2", "Behaviour 3"]
     assert Counter(len(t.strips) for t in tracks) == Counter(Counter(truth.behaviors).values())
     segs = summary["segments"]
     assert len(segs) == len(cuts) + 1
     assert segs[0]["start"] == su.FRAME_START and segs[-1]["end"] == su.FRAME_START + truth.labels.size - 1
-    for t in tracks:
+    for number, t in enumerate(tracks, 1):
         assert t.mute
-        letter = t.name.split()[-1]
-        clips = [(s["start"], s["end"]) for s in segs if s["behavior"] == letter]
+        clips = [(s["start"], s["end"]) for s in segs if s["behavior"] == number]
+        assert all(s["behavior_name"] == t.name for s in segs if s["behavior"] == number)
         assert [(s.action_frame_start, s.action_frame_end) for s in t.strips] == clips
-        assert [s.name for s in t.strips] == [f"BS {letter}{k}" for k in range(1, len(clips) + 1)]
+        assert [s.name for s in t.strips] == [f"{t.name} clip {k}" for k in range(1, len(clips) + 1)]
         for strip, (start, end) in zip(t.strips, clips):
             assert strip.action == action
             assert (strip.frame_start, strip.frame_end) == (start, end)
             assert strip.extrapolation == 'NOTHING' and strip.blend_type == 'REPLACE'
             if hasattr(strip, "action_slot"):
                 assert strip.action_slot == obj.animation_data.action_slot
-    # marker names: the behaviour letter of the segment that starts there
+    # marker names: the name of the behaviour that starts there, the same as its track's
     starts = {s["start"]: s for s in segs}
     for m in markers:
-        assert m.name.startswith(f"BS {starts[m.frame]['behavior']}")
+        assert m.name == starts[m.frame]["behavior_name"] == f"Behaviour {starts[m.frame]['behavior']}"
+    # one naming scheme: the core's report names the behaviours the same way
+    assert [b["name"] for b in report["behaviors"]] == [b["name"] for b in summary["behaviors"]]
+    assert [s["behavior_name"] for s in report["segments"]] == [s["behavior_name"] for s in segs]
     assert obj.animation_data.action == action
     assert summary["n_clusters"] >= 3 and summary["behavior_string"][0] == "A"
     assert all(k["cycle_frames"] is None or k["cycle_seconds"] == pytest.approx(k["cycle_frames"] / su.FPS)
@@ -95,7 +98,8 @@ def test_rerun_replaces_own_output_and_user_data_survives(fresh, truth_take):
     # a different setting replaces the output, not adds to it
     scene.bs_segment.preset = 'paper'
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
-    assert len(su.own_tracks(obj)) == len(json.loads(action["bs_segment_summary"])["behaviors"]) + 1
+    assert len(su.own_tracks(obj)) == len(json.loads(action["bs_segment_summary"])["behaviors"])
+    assert len(obj.animation_data.nla_tracks) == len(su.own_tracks(obj)) + 1    # + the user's
 
     assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
     assert su.snapshot(bpy) == before                             # exactly what was added is gone
