@@ -448,6 +448,8 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
                 scene.frame_start = start_frame
                 scene.frame_end = start_frame + n - 1
                 scene.frame_current = start_frame
+                scene.frame_preview_start = start_frame
+                scene.frame_preview_end = start_frame + n - 1
         obj["bsseg_asf"] = os.path.abspath(asf_path)
         obj["bsseg_length_unit"] = layout.unit
     except BaseException:
@@ -476,7 +478,7 @@ def _escape(name):
 class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
     """Import an Acclaim skeleton (.asf) and motion (.amc), e.g. from the CMU motion capture database"""
     bl_idname = "bsseg.import_acclaim"
-    bl_label = "Import Acclaim (.asf/.amc)"
+    bl_label = "Import Acclaim"
     bl_options = {'REGISTER', 'UNDO', 'PRESET'}
 
     filter_glob: StringProperty(default="*.asf;*.amc", options={'HIDDEN'})
@@ -498,7 +500,7 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
         name="Capture Rate", default=CMU_FPS, min=1.0, max=10000.0,
         description="Frames per second of the AMC file (not stored in it; CMU: 120)")
     use_file_start: BoolProperty(
-        name="Start at File Frame", default=True,
+        name="File's Frame Numbers", default=True,
         description="The first imported frame keeps the AMC's frame number (CMU: 1)")
     start_frame: IntProperty(
         name="Start Frame", default=1, description="Scene frame of the first imported frame")
@@ -509,22 +511,26 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
     skeleton_only: BoolProperty(
         name="Skeleton Only", default=False, description="Build the armature, ignore the motion")
     set_scene: BoolProperty(
-        name="Set Scene Frame Rate and Range", default=True,
-        description="Set the scene's fps and frame range from the motion")
+        name="Set Scene Range", default=True,
+        description="Set the scene's frame rate, frame range and preview range to the imported frames, "
+                    "and show them in the timeline and animation editors")
 
     def draw(self, context):
+        # The file browser's sidebar is narrow: labels above their fields, short names,
+        # the details in the tooltips.
         layout = self.layout
-        layout.use_property_split = True
+        layout.use_property_split = False
         layout.use_property_decorate = False
-        layout.prop(self, "asf_filepath")
+        layout.label(text="Skeleton (.asf)")
+        layout.prop(self, "asf_filepath", text="")
         layout.prop(self, "scale")
-        layout.prop(self, "rotation_mode")
+        layout.prop(self, "rotation_mode", text="")
         layout.prop(self, "skeleton_only")
         col = layout.column()
         col.enabled = not self.skeleton_only
         col.prop(self, "source_fps")
         col.prop(self, "frame_step")
-        col.label(text=f"Imported rate: {self.source_fps / self.frame_step:.4g} fps")
+        col.label(text=f"Imported: {self.source_fps / self.frame_step:.4g} fps")
         col.prop(self, "use_file_start")
         sub = col.column()
         sub.enabled = not self.use_file_start
@@ -559,6 +565,8 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
                 self.report({'ERROR'}, f"Acclaim import failed: {type(exc).__name__}: {exc}")
                 return {'FINISHED'} if done else {'CANCELLED'}
             done.append(obj)
+        if self.set_scene and any(o.animation_data and o.animation_data.action for o in done):
+            show_scene_range(context)
         for obj in done:
             info = obj.get("bsseg_import", {})
             what = (f"{info.get('frames', 0)} frames" if obj.animation_data and obj.animation_data.action
@@ -566,6 +574,30 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
             self.report({'INFO'}, f"Imported '{obj.name}' ({info.get('bones', 0)} bones, {what}) "
                                   f"in {info.get('seconds', 0.0):.1f} s")
         return {'FINISHED'}
+
+
+_VIEW_ALL = {'DOPESHEET_EDITOR': "action", 'NLA_EDITOR': "nla", 'GRAPH_EDITOR': "graph"}
+
+
+def show_scene_range(context):
+    """Frame the scene's range in every timeline, dope sheet, NLA and graph editor of the
+    window (after an import the views still show the old range, e.g. 1-250)."""
+    window, screen = getattr(context, "window", None), getattr(context, "screen", None)
+    if window is None or screen is None:
+        return 0
+    done = 0
+    for area in screen.areas:
+        module = _VIEW_ALL.get(area.type)
+        region = next((r for r in area.regions if r.type == 'WINDOW'), None)
+        if module is None or region is None:
+            continue
+        try:
+            with context.temp_override(window=window, area=area, region=region):
+                getattr(bpy.ops, module).view_all()
+            done += 1
+        except (RuntimeError, AttributeError):
+            pass
+    return done
 
 
 def resolve_files(paths, asf=None):

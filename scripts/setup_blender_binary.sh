@@ -74,6 +74,25 @@ write_env() {  # mode root version
   log "ready: Blender $3 ($1${2:+, root $2}) after ${SECONDS}s; wrote $ENV_FILE"
 }
 
+# The real-window test and the screenshots (tests/binary/test_real_window.py, scripts/screenshots.py)
+# need an X server without a screen (Debian's xvfb), Mesa's software OpenGL and ImageMagick's
+# `import` in the root. Installed once (ROOT/.bsseg-gui-ready); a failure fails under CI / --strict,
+# otherwise those tests skip and say why.
+GUI_PACKAGES="xvfb xauth imagemagick libgl1-mesa-dri"
+ensure_gui_tools() {  # root
+  [ -f "$1/.bsseg-gui-ready" ] && return 0
+  log "apt-get install $GUI_PACKAGES in the root (real-window test, screenshots)"
+  if chroot "$1" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin DEBIAN_FRONTEND=noninteractive \
+      sh -c "apt-get update -q && apt-get install -y -q --no-install-recommends $GUI_PACKAGES && apt-get clean" \
+      > "$1.gui-apt.log" 2>&1; then
+    touch "$1/.bsseg-gui-ready"
+  else
+    tail -n 20 "$1.gui-apt.log" >&2
+    if [ "$STRICT" = 1 ]; then fail "cannot install $GUI_PACKAGES in $1 (log: $1.gui-apt.log)"; fi
+    log "no xvfb/imagemagick in $1: the real-window test will skip (log: $1.gui-apt.log)"
+  fi
+}
+
 # No /proc, /sys or /dev mounts are made: Blender runs headless in the root without them (it
 # only warns "could not get a list of mounted file-systems"), and a root that holds a bind
 # mount of the host's /dev is a trap for any later `rm -rf` of the root.
@@ -118,6 +137,7 @@ if [ -f "$ROOT/.bsseg-ready" ]; then
   [ "$(id -u)" = 0 ] || fail "the $SUITE root needs root (chroot); run as root"
   v="$(probe_version chroot "$ROOT" /usr/bin/env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin HOME=/root LANG=C.UTF-8 blender || true)"
   if [ -n "$v" ] && version_ok "$v"; then
+    ensure_gui_tools "$ROOT"
     write_env chroot "$ROOT" "$v"
     exit 0
   fi
@@ -206,4 +226,5 @@ if [ -z "$v" ] || ! version_ok "$v"; then
   fail "blender in $ROOT does not run headless (version '${v}')"
 fi
 touch "$ROOT/.bsseg-ready"
+ensure_gui_tools "$ROOT"
 write_env chroot "$ROOT" "$v"

@@ -336,6 +336,7 @@ def test_small_file_joints_match_forward_kinematics(fresh, ia, small, mode):
     assert action.name == "small_01"
     sc = bpy.context.scene
     assert (sc.frame_start, sc.frame_end) == (1, 24) and sc.render.fps / sc.render.fps_base == 120
+    assert (sc.frame_preview_start, sc.frame_preview_end) == (1, 24)               # the preview range too
     rows = np.arange(motion.n_frames)
     err = fk_error(bpy, obj, skel, motion, rows, rows + 1, short=("pad",))
     print(f"\nsmall {mode}: FK max error {err * 1000:.5f} mm")
@@ -400,6 +401,7 @@ def test_frame_step_start_frame_and_scale(fresh, ia, small):
     obj = ia.import_asf_amc(bpy.context, asf, amc, step=4, start_frame=101, scale=2.5)
     sc = bpy.context.scene
     assert (sc.frame_start, sc.frame_end) == (101, 106)            # rows 0, 4, ..., 20
+    assert (sc.frame_preview_start, sc.frame_preview_end) == (101, 106)
     assert sc.render.fps / sc.render.fps_base == pytest.approx(30.0)
     assert obj.animation_data.action["bsseg_frame_step"] == 4
     skel = read_asf(asf)
