@@ -73,10 +73,11 @@ class Take:
     asf: str | None = None
 
 
-def find_takes(sources, *, asf=None, exclude=None):
+def find_takes(sources, *, asf=None, exclude=None, suffixes=TAKE_SUFFIXES):
     """Every take under ``sources`` (files or folders, recursive), sorted, and their common folder.
 
-    Hidden files and folders and the ``exclude`` folder (the output) are not walked into.
+    Files whose names end with one of ``suffixes`` are takes. Hidden files and folders and the
+    ``exclude`` folder (the output) are not walked into.
     An ``.amc`` file takes ``asf`` when given, else the ``<subject>.asf`` beside it (None when
     there is none: the take then fails with the reader's message).
 
@@ -94,10 +95,10 @@ def find_takes(sources, *, asf=None, exclude=None):
                 dirs[:] = sorted(d for d in dirs if not d.startswith(".")
                                  and os.path.realpath(os.path.join(folder, d)) != exclude)
                 files += [os.path.join(folder, n) for n in sorted(names)
-                          if not n.startswith(".") and n.lower().endswith(TAKE_SUFFIXES)]
+                          if not n.startswith(".") and n.lower().endswith(suffixes)]
         elif os.path.isfile(p):
-            if not p.lower().endswith(TAKE_SUFFIXES):
-                raise BSSegmentError(f"{src}: not a take (use {', '.join(TAKE_SUFFIXES)} files or folders)")
+            if not p.lower().endswith(suffixes):
+                raise BSSegmentError(f"{src}: not a take (use {', '.join(suffixes)} files or folders)")
             files.append(p)
         else:
             raise BSSegmentError(f"{src}: no such file or folder")
@@ -108,7 +109,7 @@ def find_takes(sources, *, asf=None, exclude=None):
             seen.add(key)
             unique.append(f)
     if not unique:
-        raise BSSegmentError(f"no takes ({', '.join(TAKE_SUFFIXES)}) in {', '.join(map(str, sources))}")
+        raise BSSegmentError(f"no takes ({', '.join(suffixes)}) in {', '.join(map(str, sources))}")
     root = os.path.commonpath([os.path.dirname(f) for f in unique])
     skeleton = os.path.abspath(asf) if asf else None
     takes = []
@@ -290,10 +291,14 @@ def one_line(exc):
 
 # -- the index ------------------------------------------------------------------------------------
 
-def settings_key(preset, params, fps):
-    """What, besides the file, decides a take's result (compared for resuming)."""
+def settings_key(preset, params, fps, extra=None):
+    """What, besides the file, decides a take's result (compared for resuming); ``extra``: the
+    runner's own settings (the Blender command's importer options)."""
     from . import __version__
-    return {"preset": preset, "params": _plain(params), "fps": fps, "version": __version__}
+    key = {"preset": preset, "params": _plain(params), "fps": fps, "version": __version__}
+    if extra:
+        key["runner"] = _plain(extra)
+    return key
 
 
 def _plain(v):
@@ -333,7 +338,8 @@ def _identity(take, library):
     return {"path": take.path, "asf": take.asf, "sha256": library.get("sha256"),
             "asf_sha256": library.get("asf_sha256"), "preset": library["settings"]["preset"],
             "params": library["settings"]["params"], "fps_given": library["settings"]["fps"],
-            "version": library["settings"]["version"]}
+            "version": library["settings"]["version"], **({"runner": library["settings"]["runner"]}
+                                                           if "runner" in library["settings"] else {})}
 
 
 def _matches(entry, library):
@@ -341,7 +347,8 @@ def _matches(entry, library):
             and entry.get("preset") == library["settings"]["preset"]
             and entry.get("params") == library["settings"]["params"]
             and entry.get("fps_given") == library["settings"]["fps"]
-            and entry.get("version") == library["settings"]["version"])
+            and entry.get("version") == library["settings"]["version"]
+            and entry.get("runner") == library["settings"].get("runner"))
 
 
 def read_index(path):
@@ -454,7 +461,8 @@ class _Interrupted(Exception):
 
 
 def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides=None, jobs=None,
-                max_memory=None, dask=None, retry_failed=False, progress=None, quiet=False, runner=None):
+                max_memory=None, dask=None, retry_failed=False, progress=None, quiet=False, runner=None,
+                suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None):
     """Segment every take under ``sources`` into ``out`` (see the module docstring).
 
     Parameters
@@ -478,8 +486,16 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     progress : file-like, optional
         Where the progress goes (default stderr).
     runner : callable, optional
-        ``runner(tasks, on_result)`` instead of the process pool or Dask (the Blender batch
-        command processes its takes itself); ``on_result(task, status, payload)``.
+        ``runner(tasks, on_result, check)`` instead of the process pool or Dask (the Blender
+        batch command processes its takes itself): ``on_result(task, status, payload)`` for
+        each take, ``check()`` between takes (it raises when the run is to stop).
+    suffixes : tuple of str
+        The file types that are takes.
+    settings_extra : dict, optional
+        The runner's own settings: part of the resume key.
+    outputs : callable, optional
+        ``outputs(take)``: further files (relative to ``out``) a finished take has made,
+        which must exist for it to be skipped.
 
     Returns
     -------
@@ -507,7 +523,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     out = os.path.abspath(os.fspath(out))
     if os.path.exists(out) and not os.path.isdir(out):
         raise BSSegmentError(f"--out {out}: not a folder")
-    root, takes = find_takes(sources, asf=asf, exclude=out)
+    root, takes = find_takes(sources, asf=asf, exclude=out, suffixes=suffixes)
     for t in takes:
         if os.path.realpath(t.path).startswith(os.path.realpath(out) + os.sep):
             raise BSSegmentError(f"--out {out} holds the source {t.path}: choose an output folder outside the sources")
@@ -521,7 +537,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     result = LibraryResult(out=out)
     previous = read_index(os.path.join(out, INDEX_NAME))
     entries = dict(previous)
-    settings = settings_key(preset, params, fps)
+    settings = settings_key(preset, params, fps, settings_extra)
     meter = _Progress(len(takes), stream, quiet)
     last_flush = [time.perf_counter()]
 
@@ -539,7 +555,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
                 library = {"sha256": file_sha256(take.path),
                            "asf_sha256": file_sha256(take.asf) if take.asf and os.path.isfile(take.asf) else None,
                            "settings": settings}
-                done = _previous_outcome(previous.get(take.rel), take, library, out, retry_failed)
+                done = _previous_outcome(previous.get(take.rel), take, library, out, retry_failed, outputs)
                 if done is not None:
                     entries[take.rel] = done
                     result.skipped.append(take.rel)
@@ -560,6 +576,8 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
                     os.makedirs(os.path.dirname(path), exist_ok=True)
                     write_text_atomic(json.dumps(payload, indent=2) + "\n", path)
                     entries[take.rel] = entry_from_report(payload, take, task.library)
+                    if outputs:
+                        entries[take.rel]["outputs"] = outputs(take.rel)
                     result.segmented.append(take.rel)
                     meter.add("ok", take.rel)
                 else:
@@ -589,24 +607,26 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     return result
 
 
-def _previous_outcome(entry, take, library, out, retry_failed):
+def _previous_outcome(entry, take, library, out, retry_failed, outputs=None):
     """The index line to keep for a take that needs no work, else None."""
+    made = outputs(take.rel) if outputs else []
+    have = all(os.path.isfile(os.path.join(out, f)) for f in made)
     if entry is not None and _matches(entry, library):
-        if entry["status"] == "ok" and os.path.isfile(os.path.join(out, entry["report"])):
+        if entry["status"] == "ok" and have and os.path.isfile(os.path.join(out, entry["report"])):
             return entry
         if entry["status"] == "failed" and not retry_failed:
             return entry
         return None
     # The index may have lost a finished take (a killed run): its report still says.
     path = os.path.join(out, report_name(take.rel))
-    if os.path.isfile(path):
+    if have and os.path.isfile(path):
         try:
             with open(path, encoding="utf-8") as fh:
                 rep = json.load(fh)
             lib = rep.get("library") or {}
             if (lib.get("sha256"), lib.get("asf_sha256"), lib.get("settings")) == (
                     library["sha256"], library["asf_sha256"], library["settings"]):
-                return entry_from_report(rep, take, library)
+                return dict(entry_from_report(rep, take, library), **({"outputs": made} if made else {}))
         except (OSError, ValueError, KeyError, TypeError):
             return None
     return None
