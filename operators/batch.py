@@ -5,10 +5,11 @@ Both call :func:`run_batch`, which uses the Segment operator's code path
 (:func:`.pipeline.segment_object`): every armature with an action (or the ones named
 with ``--armature``) is segmented and gets its markers, NLA tracks and stored results;
 ``--json`` writes one report entry per armature (the core's ``bs_segment.report/1``
-schema), atomically; ``--save`` saves the .blend.
+schema), atomically; ``--save`` saves the .blend. ``--library SRC... --out DIR`` segments a
+whole capture library instead, one .blend and report per take (:mod:`.library`).
 
 Exit status: 0 done, 2 bad input (one ``bs_segment: error: ...`` line on stderr, nothing
-written), 1 an unexpected failure.
+written), 1 an unexpected failure (with ``--library``: some takes failed; 130 interrupted).
 """
 
 import argparse
@@ -66,6 +67,8 @@ def build_parser():
     p.add_argument("--import-scale", type=float, default=1.0, metavar="S", help="multiplier on real size (1.0: metres)")
     p.add_argument("--import-rotation", choices=("XYZ", "QUATERNION"), default="XYZ",
                    help="pose-bone rotation mode of imported armatures")
+    from .library import add_arguments
+    add_arguments(p)
     return p
 
 
@@ -133,6 +136,9 @@ def _run(argv, out):
     from .pipeline import SegmentFailed, segment_object
 
     args = build_parser().parse_args(list(argv))
+    if args.library:
+        from . import library
+        return library.run(args, out, sys.stderr, _params(args))
     if args.json is not None and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
         raise BadInput(f"folder of --json does not exist: {os.path.dirname(os.path.abspath(args.json))}")
     if args.blend is not None:

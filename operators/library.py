@@ -1,0 +1,153 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Segment a capture library in Blender: ``blender -b -c bs_segment --library SRC... --out DIR``.
+
+One Blender process serves every take: for each ``.amc`` (its ``.asf`` beside it or
+``--asf``) or ``.bvh`` file it starts from an empty file, imports the take with the
+extension's Acclaim importer (:mod:`.import_acclaim`) or Blender's own BVH importer, segments
+the armature through the Segment operator's code path (:func:`.pipeline.segment_object`:
+markers, NLA tracks, stored results) and saves ``DIR/<take>.blend`` (through a temporary
+file and a rename), unless ``--no-blend``. The reports, ``index.jsonl``, ``clips.csv``,
+resume, failure and Ctrl-C rules are the core's library command's
+(:func:`bs_segment.library.run_library`), which this module hands a runner that works in
+this process, one take after another.
+"""
+
+import os
+
+from ..bs_segment.errors import BSSegmentError
+from ..bs_segment.library import run_library
+
+__all__ = ["BLEND_SUFFIXES", "add_arguments", "run", "blend_name"]
+
+#: The takes Blender imports (arrays hold no skeleton: ``python -m bs_segment library`` reads them).
+BLEND_SUFFIXES = (".amc", ".bvh")
+
+
+def add_arguments(p):
+    """The ``--library`` options of the batch parser."""
+    g = p.add_argument_group("capture library (instead of a .blend file)")
+    g.add_argument("--library", nargs="+", default=None, metavar="SRC",
+                   help="segment every .amc/.bvh take under these files or folders (recursive)")
+    g.add_argument("--out", default=None, metavar="DIR",
+                   help="with --library: a .blend and a report per take (the sources' tree), index.jsonl, clips.csv")
+    g.add_argument("--no-blend", action="store_true", help="with --library: write the reports only, no .blend files")
+    g.add_argument("--retry-failed", action="store_true", help="with --library: try takes that failed before again")
+
+
+def blend_name(rel):
+    """The .blend of take ``rel`` inside the output folder (``sub/86_01.amc`` -> ``sub/86_01.blend``)."""
+    return os.path.splitext(rel)[0] + ".blend"
+
+
+def _import_take(bpy, task, args):
+    """The armature of one take, imported into the (empty) open file."""
+    from .import_acclaim import find_asf_for, import_asf_amc
+
+    if task.path.lower().endswith(".amc"):
+        asf = task.asf or find_asf_for(task.path)
+        if asf is None:
+            raise BSSegmentError(f"{task.path}: no skeleton found beside it (give --asf)")
+        return import_asf_amc(bpy.context, asf, task.path, scale=args.import_scale, step=args.import_step,
+                              rotation_mode=args.import_rotation)
+    if not _bvh_importer(bpy):
+        raise BSSegmentError(f"{task.path}: Blender's BVH importer (the io_anim_bvh add-on) is not available")
+    before = set(bpy.data.objects)
+    result = bpy.ops.import_anim.bvh(filepath=task.path, global_scale=args.import_scale,
+                                     rotate_mode='NATIVE', update_scene_fps=True, update_scene_duration=True)
+    new = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+    if 'FINISHED' not in result or not new:
+        raise BSSegmentError(f"{task.path}: Blender's BVH importer made no armature")
+    return new[0]
+
+
+def _bvh_importer(bpy):
+    """Whether ``bpy.ops.import_anim.bvh`` exists (enabling Blender's bundled add-on if needed)."""
+    try:
+        bpy.ops.import_anim.bvh.get_rna_type()
+        return True
+    except (KeyError, AttributeError):
+        pass
+    try:
+        import addon_utils
+        addon_utils.enable("io_anim_bvh", default_set=False)
+        bpy.ops.import_anim.bvh.get_rna_type()
+        return True
+    except Exception:  # noqa: BLE001 - any failure means: no BVH importer here
+        return False
+
+
+def _save_copy(bpy, path):
+    """Save the open file as ``path`` through a temporary file beside it and a rename."""
+    folder = os.path.dirname(path)
+    os.makedirs(folder, exist_ok=True)
+    tmp = os.path.join(folder, f".bs_segment-{os.getpid()}-{os.path.basename(path)}")
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _segment_take(bpy, task, args, out_dir, params):
+    """``("ok", report)`` or ``("failed", one line)`` for one take, in this Blender process."""
+    from .output import _py
+    from .pipeline import SegmentFailed, segment_object
+
+    bpy.ops.wm.read_homefile(use_empty=True)
+    try:
+        obj = _import_take(bpy, task, args)
+        scene = bpy.context.scene
+        outcome = segment_object(obj, scene, params, write=not args.no_blend)
+        report = dict(_py(outcome.report))
+        report["source"] = task.rel
+        report["library"] = dict(task.library)
+        if not args.no_blend:
+            _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)))
+        return "ok", report
+    except (SegmentFailed, BSSegmentError) as exc:
+        return "failed", " ".join(str(exc).split())
+    except RuntimeError as exc:   # an operator's error (Blender's importers report through it)
+        return "failed", f"{task.path}: {' '.join(str(exc).split())}"
+    finally:
+        bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def run(args, out, err, params):
+    """The ``--library`` form of the batch command; returns the exit status (0, 1, 2 or 130)."""
+    import bpy
+
+    from .batch import BadInput
+
+    if not args.out:
+        raise BadInput("--library needs --out DIR")
+    if args.blend is not None or args.json or args.save or args.save_as or args.armature or args.import_files:
+        raise BadInput("--library runs on its own files: leave out the .blend file, --json, --save, --save-as, "
+                       "--armature and --import")
+    preset = params.pop("preset")
+    out_dir = os.path.abspath(args.out)
+    core_params = {"preset": preset, **params}
+
+    def runner(tasks, on_result, check):
+        for task in tasks:
+            check()
+            status, payload = _segment_take(bpy, task, args, out_dir, core_params)
+            on_result(task, status, payload)
+
+    settings = {"via": "blender", "blend": not args.no_blend, "import_step": args.import_step,
+                "import_scale": args.import_scale, "import_rotation": args.import_rotation}
+    needs = (lambda rel: []) if args.no_blend else (lambda rel: [blend_name(rel)])
+    try:
+        res = run_library(args.library, out_dir, asf=args.asf, preset=preset, overrides=params, jobs=1,
+                          retry_failed=args.retry_failed, quiet=args.quiet, runner=runner, suffixes=BLEND_SUFFIXES,
+                          settings_extra=settings, outputs=needs, progress=err)
+    except BSSegmentError as exc:
+        raise BadInput(str(exc)) from exc
+    print(f"library {res.out}: {len(res.segmented)} segmented, {len(res.skipped)} skipped, {len(res.failed)} failed "
+          f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}", file=out)
+    for take, error in res.failed:
+        print(f"  failed {take}: {error}", file=out)
+    if res.interrupted:
+        print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
+    return res.exit_status
+
