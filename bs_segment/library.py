@@ -642,7 +642,8 @@ def _cores():
 class _StopSignals:
     """Ctrl-C and SIGTERM ask the run to stop between takes (a second Ctrl-C stops at once).
 
-    Installed only in the main thread; elsewhere Ctrl-C stays a KeyboardInterrupt.
+    Installed only in the main thread and over Python's own handlers; elsewhere Ctrl-C stays
+    a KeyboardInterrupt.
     """
 
     def __init__(self):
@@ -652,6 +653,8 @@ class _StopSignals:
     def __enter__(self):
         for sig in (signal.SIGINT, signal.SIGTERM):
             try:
+                if signal.getsignal(sig) is None:   # a handler not set from Python (Blender's): left alone
+                    continue
                 self.old[sig] = signal.signal(sig, self._handle)
             except (ValueError, OSError):
                 pass

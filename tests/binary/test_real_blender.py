@@ -503,3 +503,34 @@ def test_batch_imports_and_segments_cmu86_01(installed):
     assert len(core["cuts"]) == len(rep["cuts"]) and all(abs(a - b) <= 2 for a, b in zip(core["cuts"], rep["cuts"])), \
         f"cuts through Blender {rep['cuts']} differ from the core's on the file {core['cuts']}"
     assert core["n_behaviors"] == len(rep["behaviors"])
+
+
+# --- a capture library: blender -b -c bs_segment --library SRC --out DIR ---------------------------
+
+def test_library_segments_every_take_into_one_blend_each(installed):
+    from bs_segment.synthetic import write_synthetic_library
+
+    d = installed.folder / "library"
+    src, out = d / "src", d / "out"
+    write_synthetic_library(src, n_takes=2, seconds=24.0, seed=40)
+    text = (src / "90_01.amc").read_text()
+    (src / "90_99.amc").write_text(text[:len(text) // 3] + "\nlfemur 1.0 oops\n")
+    inner = installed.blender.inner
+    r = installed.run(["-c", "bs_segment", "--library", inner(src), "--out", inner(out)])
+    assert r.returncode == 1, r.describe()
+    assert "2 segmented, 0 skipped, 1 failed" in r.stdout, r.describe()
+    index = [json.loads(line) for line in (out / "index.jsonl").read_text().splitlines()]
+    assert [(e["take"], e["status"]) for e in index] == [("90_01.amc", "ok"), ("90_02.amc", "ok"),
+                                                         ("90_99.amc", "failed")]
+    for e in index[:2]:
+        blend = out / e["outputs"][0]
+        rb = installed.python("readback.py", [inner(d / "readback.json")], blend=blend)
+        assert rb.returncode == 0, rb.describe()
+        back = json.loads((d / "readback.json").read_text())
+        assert sorted(f for _, f in back["scene"]["markers"]) == e["cuts"]
+        rigs = [o for o in back["objects"].values() if o["type"] == "ARMATURE"]
+        assert len(rigs) == 1
+        assert len([t for t in rigs[0]["tracks"] if t["name"].startswith("Behavior ")]) == e["behaviors"]
+        assert json.loads((out / e["report"]).read_text())["cuts"] == e["cuts"]
+    r = installed.run(["-c", "bs_segment", "--library", inner(src), "--out", inner(out)])
+    assert "0 segmented, 3 skipped, 1 failed" in r.stdout, r.describe()
