@@ -74,7 +74,8 @@ class Take:
 
 
 def find_takes(sources, *, asf=None, exclude=None, suffixes=TAKE_SUFFIXES):
-    """Every take under ``sources`` (files or folders, recursive), sorted, and their common folder.
+    """Every take under ``sources`` (files or folders, recursive), sorted, and the folder their
+    ``rel`` paths start from: the common folder of the source folders (and of the files' folders).
 
     Files whose names end with one of ``suffixes`` are takes. Hidden files and folders and the
     ``exclude`` folder (the output) are not walked into.
@@ -87,9 +88,10 @@ def find_takes(sources, *, asf=None, exclude=None, suffixes=TAKE_SUFFIXES):
         A source that does not exist, a file of an unsupported type, or no take at all.
     """
     exclude = os.path.realpath(exclude) if exclude else None
-    files = []
+    files, tops = [], []
     for src in sources:
         p = os.path.abspath(os.fspath(src))
+        tops.append(p if os.path.isdir(p) else os.path.dirname(p))
         if os.path.isdir(p):
             for folder, dirs, names in os.walk(p):
                 dirs[:] = sorted(d for d in dirs if not d.startswith(".")
@@ -110,7 +112,7 @@ def find_takes(sources, *, asf=None, exclude=None, suffixes=TAKE_SUFFIXES):
             unique.append(f)
     if not unique:
         raise BSSegmentError(f"no takes ({', '.join(suffixes)}) in {', '.join(map(str, sources))}")
-    root = os.path.commonpath([os.path.dirname(f) for f in unique])
+    root = os.path.commonpath(tops)
     skeleton = os.path.abspath(asf) if asf else None
     takes = []
     for f in unique:

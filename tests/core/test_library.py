@@ -253,3 +253,11 @@ def test_read_index_drops_a_torn_line(tmp_path):
     e = {"schema": INDEX_SCHEMA, "take": "a.bvh", "status": "ok"}
     (tmp_path / "index.jsonl").write_text(json.dumps(e) + "\n" + '{"schema": "bs_seg')
     assert read_index(tmp_path / "index.jsonl") == {"a.bvh": e}
+
+
+def test_reports_mirror_the_tree_below_the_source_folder(library, tmp_path):
+    src, takes = library
+    root, found = find_takes([src / "sub"])
+    assert root == str(src / "sub") and [t.rel for t in found] == ["90_01.amc", "90_02.amc", "90_99.amc"]
+    root, found = find_takes([src / "sub" / "90_01.amc", src / "90_01.amc"])
+    assert root == str(src) and [t.rel for t in found] == ["90_01.amc", "sub/90_01.amc"]
