@@ -530,7 +530,7 @@ def test_library_segments_every_take_into_one_blend_each(installed):
         assert sorted(f for _, f in back["scene"]["markers"]) == e["cuts"]
         rigs = [o for o in back["objects"].values() if o["type"] == "ARMATURE"]
         assert len(rigs) == 1
-        assert len([t for t in rigs[0]["tracks"] if t["name"].startswith("Behavior ")]) == e["behaviors"]
+        assert len(rigs[0]["tracks"]) == e["behaviors"]   # the imported take has no tracks of its own
         assert json.loads((out / e["report"]).read_text())["cuts"] == e["cuts"]
     r = installed.run(["-c", "bs_segment", "--library", inner(src), "--out", inner(out)])
     assert "0 segmented, 3 skipped, 1 failed" in r.stdout, r.describe()
