@@ -172,7 +172,8 @@ def _run(argv, out):
     for obj, outcome in outcomes:
         if not args.dry_run:
             from .output import write_output
-            write_output(obj, _scene_of(bpy, obj), outcome.source, outcome.summary, outcome.report)
+            outcome.removal = write_output(obj, _scene_of(bpy, obj), outcome.source, outcome.summary,
+                                           outcome.report)
         entries.append({
             "armature": obj.name,
             "action": outcome.source.action.name,

@@ -13,7 +13,7 @@ import numpy as np
 from bpy.props import EnumProperty
 from mathutils import Euler, Quaternion
 
-from . import compat, output
+from . import compat, output, stored
 
 _KEY_PROPS = (("co", 2, np.float64), ("handle_left", 2, np.float64), ("handle_right", 2, np.float64),
               ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
@@ -96,10 +96,19 @@ def _segmented_poll(cls, context):
     if action is None:
         cls.poll_message_set(f"Armature '{obj.name}' has no action")
         return False
-    if output.load_summary(action) is None:
+    if stored.SUMMARY_KEY not in action:
         cls.poll_message_set("Segment the action first")
         return False
     return True
+
+
+def _summary_or_report(op, action):
+    """The stored summary, or None after reporting why it cannot be read."""
+    try:
+        return stored.read_summary(action)
+    except stored.StoredResultsError as exc:
+        op.report({'ERROR'}, str(exc))
+        return None
 
 
 class BSSEG_OT_split_to_actions(bpy.types.Operator):
@@ -115,7 +124,9 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
     def execute(self, context):
         obj = context.active_object
         source = obj.animation_data.action
-        summary = output.load_summary(source)
+        summary = _summary_or_report(self, source)
+        if summary is None:
+            return {'CANCELLED'}
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
         if not fcurves:
             self.report({'ERROR'}, f"Action '{source.name}' has no F-curves")
@@ -267,7 +278,9 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
     def execute(self, context):
         obj = context.active_object
         source = obj.animation_data.action
-        summary = output.load_summary(source)
+        summary = _summary_or_report(self, source)
+        if summary is None:
+            return {'CANCELLED'}
         beh = _chosen_behavior(summary, self.behavior)
         if beh is None:
             self.report({'ERROR'}, "No behaviour of this segmentation has a cycle length")

@@ -10,23 +10,20 @@ Written per armature object:
   Behaviours are numbered in order of first appearance; cluster letters appear only
   where the Behavior String is shown (the panel's string box);
 * ``action["bs_segment_report"]``: the core's JSON report (schema ``bs_segment.report/1``);
-  ``action["bs_segment_summary"]``: what the panel shows (JSON, frame numbers);
-* ``object["bs_segment_output"]``: the record of the markers and tracks written (JSON),
-  so that a re-run or Clear removes exactly those and nothing a user made.
-
-NLA tracks and markers cannot hold custom properties, hence the record: an item is
-ours when its name *and* (for markers) frame match the record and the name carries
-the prefix. A marker the user moved is therefore left alone.
+  ``action["bs_segment_summary"]``: what the panel shows (JSON, frame numbers), checked
+  when read (:mod:`.stored`);
+* the records of what was written (:mod:`.ownership`: on the action and the scene, where
+  library overrides keep them), so that a re-run or Clear removes exactly those, whatever
+  their names, and nothing a user made.
 """
 
 import json
 
 from ..bs_segment.report import behavior_name
-from . import compat
+from . import compat, ownership, stored
 
-OWN_KEY = "bs_segment_output"
-REPORT_KEY = "bs_segment_report"
-SUMMARY_KEY = "bs_segment_summary"
+REPORT_KEY = stored.REPORT_KEY
+SUMMARY_KEY = stored.SUMMARY_KEY
 CLIP_TAG = "bs_segment_clip"        # id property on actions made by Split / Extract
 CLIP_LIST_KEYS = ("bs_segment_clips", "bs_segment_clip_index")     # the panel's clip list on the object
 
@@ -146,85 +143,91 @@ def build_summary(source, motion, result):
     return summary
 
 
-def _load(id_data, key):
-    raw = id_data.get(key) if id_data is not None else None
-    if not raw:
-        return None
-    try:
-        return json.loads(raw)
-    except (TypeError, ValueError):
-        return None
-
-
 def load_summary(action):
-    return _load(action, SUMMARY_KEY)
+    """The action's stored summary, None when absent or unreadable (see :mod:`.stored`)."""
+    try:
+        return stored.read_summary(action)
+    except stored.StoredResultsError:
+        return None
+
+
+def _scene_of_record(action):
+    import bpy
+    return next((sc for sc in bpy.data.scenes if ownership.own_timeline_markers(sc, action)), None)
 
 
 def load_record(obj):
-    return _load(obj, OWN_KEY)
+    """What is recorded as ours for ``obj`` and its active action, as plain values:
+    ``{"scene", "action", "timeline_markers": [[name, frame]], "pose_markers": [...],
+    "tracks": [track names]}``; None when nothing is (see :mod:`.ownership`)."""
+    action = obj.animation_data.action if obj is not None and obj.animation_data else None
+    if action is None:
+        return None
+    try:
+        rec = ownership.read_action_record(action)
+    except ownership.RecordError:
+        return None
+    if not rec:
+        return None
+    scene = _scene_of_record(action)
+    return {
+        "scene": scene.name if scene is not None else None,
+        "action": action.name,
+        "timeline_markers": [[m.name, int(m.frame)] for m in ownership.own_timeline_markers(scene, action)]
+        if scene is not None else [],
+        "pose_markers": [[n, int(f)] for n, f in rec["pose_markers"]],
+        "tracks": [t.name for t in ownership.own_tracks(obj, action)],
+    }
 
 
 def has_output(obj):
+    """True when Clear has something to remove on ``obj``."""
     if obj is None:
         return False
-    if load_record(obj):
+    if ownership.has_record(obj):
         return True
     action = obj.animation_data.action if obj.animation_data else None
-    return action is not None and (REPORT_KEY in action or SUMMARY_KEY in action)
+    return action is not None and any(k in action for k in stored.RESULT_KEYS)
 
 
-def _own_markers(markers, recorded):
-    want = {(n, int(f)) for n, f in recorded}
-    return [m for m in markers if (m.name, int(m.frame)) in want]
+def clear_output(obj, bpy_data, *, keep_action=None):
+    """Remove what the extension wrote for ``obj`` (see :func:`.ownership.clear_rig`).
 
-
-def clear_output(obj, bpy_data):
-    """Remove what :func:`write_output` recorded for ``obj``. Returns counts removed."""
-    counts = {"markers": 0, "pose_markers": 0, "tracks": 0}
-    rec = load_record(obj)
-    if rec:
-        scene = bpy_data.scenes.get(rec.get("scene", ""))
-        if scene is not None and compat.is_editable(scene):
-            for m in _own_markers(scene.timeline_markers, rec.get("timeline_markers", [])):
-                scene.timeline_markers.remove(m)
-                counts["markers"] += 1
-        action = bpy_data.actions.get(rec.get("action", ""))
-        if action is not None and compat.is_editable(action):
-            for m in _own_markers(action.pose_markers, rec.get("pose_markers", [])):
-                action.pose_markers.remove(m)
-                counts["pose_markers"] += 1
-            for key in (REPORT_KEY, SUMMARY_KEY):
-                if key in action:
-                    del action[key]
-        adt = obj.animation_data
-        if adt is not None:
-            names = set(rec.get("tracks", []))
-            for tr in [t for t in adt.nla_tracks if t.name in names]:
-                adt.nla_tracks.remove(tr)
-                counts["tracks"] += 1
-        del obj[OWN_KEY]
-    _clear_clip_list(obj)
+    The active action's stored results go too when no other rig shares them, also when
+    they are unreadable. Returns an :class:`.ownership.Removal`.
+    """
     adt = obj.animation_data
     action = adt.action if adt is not None else None
-    if action is not None and compat.is_editable(action):
-        for key in (REPORT_KEY, SUMMARY_KEY):
+    problem = stored.summary_problem(action) if action is not None and action != keep_action else None
+    removal = ownership.clear_rig(obj, bpy_data, keep_action=keep_action, results_keys=stored.RESULT_KEYS)
+    _clear_clip_list(obj)
+    if action is not None and action != keep_action and compat.is_editable(action) \
+            and not ownership.rigs_sharing(action, obj):
+        if problem:
+            removal.unreadable.append(problem.split(":")[0] + ": removed")
+        for key in stored.RESULT_KEYS:
             if key in action:
                 del action[key]
-    return counts
+    return removal
 
 
 def write_output(obj, scene, source, summary, report, *, keep_names=False):
     """Replace this object's previous output by markers, tracks and stored results.
 
     The user's behaviour names of the previous output are carried over (:func:`carry_names`)
-    unless ``keep_names`` (the summary's names are already the user's)."""
+    unless ``keep_names`` (the summary's names are already the user's). Returns the
+    :class:`.ownership.Removal` of the previous output (what was left, what could not be
+    read), for the operator's report."""
     import bpy
 
     action = source.action
+    problem = stored.summary_problem(action)
     if not keep_names:
         carry_names(summary, load_summary(action))
     active = getattr(obj, "bs_segment_clip_index", 0)
-    clear_output(obj, bpy.data)
+    removal = clear_output(obj, bpy.data, keep_action=action)
+    if problem:
+        removal.unreadable.append(problem.split(":")[0] + ": replaced")
     # the markers that are not ours: a marker added after this is a new cut (Update from Markers)
     summary["user_markers"] = {"timeline": [[m.name, int(m.frame)] for m in scene.timeline_markers],
                                "pose": [[m.name, int(m.frame)] for m in action.pose_markers]}
@@ -235,11 +238,10 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
     for frame in summary["cuts"]:
         seg = first.get(frame)
         name = seg["behavior_name"] if seg else "Cut"
-        m = scene.timeline_markers.new(name, frame=frame)
-        timeline.append([m.name, int(m.frame)])
+        timeline.append(scene.timeline_markers.new(name, frame=frame))
         pm = action.pose_markers.new(name)
         pm.frame = frame
-        pose.append([pm.name, int(pm.frame)])
+        pose.append(pm)
 
     adt = obj.animation_data
     tracks = []
@@ -263,59 +265,54 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
             strip.blend_type = 'REPLACE'
             strip.use_sync_length = False
         beh["track"] = track.name
-        tracks.append(track.name)
+        tracks.append(track)
     # The new strips must not change what plays: the source action stays active.
     if adt.action != action:
         compat.assign_action(obj, action, source.slot)
 
-    obj[OWN_KEY] = json.dumps({
-        "scene": scene.name,
-        "action": action.name,
-        "timeline_markers": timeline,
-        "pose_markers": pose,
-        "tracks": tracks,
-    })
+    ownership.record_output(obj, scene, action, tracks=tracks, pose_markers=pose, timeline_markers=timeline)
     action[REPORT_KEY] = json.dumps(_py(report), separators=(",", ":"))
     action[SUMMARY_KEY] = json.dumps(summary, separators=(",", ":"))
     sync_clip_list(obj, summary, active=active)
+    return removal
+
+
+def _track_of(obj, action, beh):
+    """Our NLA track holding behaviour ``beh``'s clips (by its strips, not by name)."""
+    starts = sorted(int(c[0]) for c in beh["clips"])
+    for track in ownership.own_tracks(obj, action):
+        if sorted(int(st.frame_start) for st in track.strips) == starts:
+            return track
+    return None
 
 
 def rename_behavior(obj, number, new_name):
     """Give behaviour ``number`` of ``obj``'s segmentation the name ``new_name`` everywhere:
     the stored summary (kept over re-runs where the behaviour is found again), its NLA
-    track and strips, its markers and the record of what is ours. Returns the name used."""
+    track and strips, its markers and the records of what is ours. Returns the name used."""
     action = obj.animation_data.action if obj.animation_data else None
     summary = load_summary(action) if action is not None else None
-    rec = load_record(obj)
     beh = next((b for b in (summary or {}).get("behaviors", []) if b["number"] == number), None)
     new_name = " ".join(str(new_name).split())
     if beh is None or not new_name or new_name == beh["name"]:
         return beh["name"] if beh else None
     old = beh["name"]
+    track = _track_of(obj, action, beh)
     beh.update(name=new_name, custom=new_name != default_name(number))
     _name_segments(summary)
-    starts = {c[0] for c in beh["clips"]}
-    if rec:
-        import bpy
-        scene = bpy.data.scenes.get(rec.get("scene", ""))
-        for markers, key in ((scene.timeline_markers if scene else None, "timeline_markers"),
-                             (action.pose_markers, "pose_markers")):
-            if markers is None:
-                continue
-            entries = rec.get(key, [])
-            for m in _own_markers(markers, entries):
-                if m.name == old and int(m.frame) in starts:
-                    m.name = new_name
-            rec[key] = [[new_name if (n == old and int(f) in starts) else n, f] for n, f in entries]
-        track = obj.animation_data.nla_tracks.get(beh.get("track", ""))
-        if track is not None and track.name in rec.get("tracks", []):
-            tracks = rec["tracks"]
-            track.name = new_name
-            for k, strip in enumerate(track.strips, 1):
-                strip.name = strip_name(new_name, k)
-            tracks[tracks.index(beh["track"])] = track.name
-            beh["track"] = track.name
-        obj[OWN_KEY] = json.dumps(rec)
+    starts = {int(c[0]) for c in beh["clips"]}
+    scene = _scene_of_record(action)
+    if scene is not None:
+        for m in ownership.own_timeline_markers(scene, action):
+            if m.name == old and int(m.frame) in starts:
+                ownership.rename(obj, m, new_name, action=action, scene=scene)
+    for m in ownership.own_pose_markers(action):
+        if m.name == old and int(m.frame) in starts:
+            ownership.rename(obj, m, new_name, action=action)
+    if track is not None:
+        for k, strip in enumerate(track.strips, 1):
+            ownership.rename(obj, strip, strip_name(new_name, k), action=action)
+        beh["track"] = ownership.rename(obj, track, new_name, action=action)
     action[SUMMARY_KEY] = json.dumps(summary, separators=(",", ":"))
     sync_clip_list(obj, summary)
     return new_name
@@ -363,14 +360,12 @@ def show_clip(obj, context, index):
     action = adt.action if adt else None
     summary = load_summary(action) if action is not None else None
     beh = next((b for b in (summary or {}).get("behaviors", []) if b["number"] == clip.number), None)
-    rec = load_record(obj) or {}
     chosen = None
     if beh is not None and adt is not None:
-        for track in adt.nla_tracks:
-            if track.name not in rec.get("tracks", []):
-                continue
+        mine = _track_of(obj, action, beh)
+        for track in ownership.own_tracks(obj, action):
             for strip in track.strips:
-                hit = track.name == beh.get("track") and int(strip.frame_start) == clip.start
+                hit = track == mine and int(strip.frame_start) == clip.start
                 strip.select = hit
                 chosen = strip if hit else chosen
     return chosen
@@ -379,11 +374,8 @@ def show_clip(obj, context, index):
 def _behavior_track(obj, number):
     action = obj.animation_data.action if obj.animation_data else None
     summary = load_summary(action) if action is not None else None
-    rec = load_record(obj) or {}
     beh = next((b for b in (summary or {}).get("behaviors", []) if b["number"] == number), None)
-    if beh is None or beh.get("track") not in rec.get("tracks", []):
-        return None
-    return obj.animation_data.nla_tracks.get(beh["track"])
+    return _track_of(obj, action, beh) if beh is not None else None
 
 
 def is_previewed(obj, number):
@@ -398,9 +390,8 @@ def preview_behavior(obj, number):
     if track is None:
         return None
     on = not track.is_solo
-    rec = load_record(obj) or {}
-    for other in obj.animation_data.nla_tracks:
-        if other != track and other.name in rec.get("tracks", []):
+    for other in ownership.own_tracks(obj, obj.animation_data.action):
+        if other != track:
             other.is_solo = False
             other.mute = True
     track.is_solo = on

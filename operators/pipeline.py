@@ -19,8 +19,9 @@ class SegmentFailed(Exception):
 
 
 class Outcome:
-    def __init__(self, source, motion, result, report, summary, info=None):
+    def __init__(self, source, motion, result, report, summary, info=None, removal=None):
         self.info = info or {}
+        self.removal = removal          # what replacing the previous output left (ownership.Removal)
         self.source = source
         self.motion = motion
         self.result = result
@@ -34,7 +35,13 @@ class Outcome:
         skipped = self.info.get("skipped")
         if skipped:
             text += f" ({len(skipped)} bone(s) skipped: {'; '.join(skipped)})"
+        for note in self.notes():
+            text += f"; {note}"
         return text
+
+    def notes(self):
+        """What replacing the previous output left or could not read (lines)."""
+        return self.removal.notes() if self.removal is not None else []
 
 
 class Prepared:
@@ -54,7 +61,7 @@ def prepare(obj, scene, params, *, write=True, require_editable=True):
     try:
         source = find_source(obj, scene, need_editable=write or require_editable)
         motion, info = read_motion(source, bones=bones)
-    except ReadError as exc:
+    except (ReadError, BSSegmentError) as exc:      # a Motion refuses NaN values or a bad rate
         raise SegmentFailed(_one_line(exc)) from exc
     if bones:
         params["bones"] = list(bones)
@@ -74,9 +81,8 @@ def run_core(prepared, *, progress=None):
 def finish(obj, scene, prepared, result, report, *, write=True):
     """Build the summary and (``write``) replace the object's output (main thread)."""
     summary = output.build_summary(prepared.source, prepared.motion, result)
-    if write:
-        output.write_output(obj, scene, prepared.source, summary, report)
-    return Outcome(prepared.source, prepared.motion, result, report, summary, prepared.info)
+    removal = output.write_output(obj, scene, prepared.source, summary, report) if write else None
+    return Outcome(prepared.source, prepared.motion, result, report, summary, prepared.info, removal)
 
 
 def segment_object(obj, scene, params, *, progress=None, write=True, require_editable=True):

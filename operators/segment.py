@@ -107,7 +107,7 @@ class ModalSegment:
             except SegmentFailed as exc:
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
-            self.report({'INFO'}, self.done_message(outcome))
+            self.report({'WARNING'} if outcome.notes() else {'INFO'}, self.done_message(outcome))
             return {'FINISHED'}
         self.report({'ERROR'}, job.error or f"Segmentation {state}")
         return {'CANCELLED'}
@@ -156,7 +156,7 @@ class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
             except SegmentFailed as exc:
                 self.report({'ERROR'}, str(exc))
                 return {'CANCELLED'}
-        self.report({'INFO'}, outcome.message())
+        self.report({'WARNING'} if outcome.notes() else {'INFO'}, outcome.message())
         return {'FINISHED'}
 
 class BSSEG_OT_clear_segmentation(bpy.types.Operator):
@@ -174,14 +174,20 @@ class BSSEG_OT_clear_segmentation(bpy.types.Operator):
         if not compat.is_editable(obj):
             cls.poll_message_set("The armature is linked (read-only)")
             return False
+        if obj.animation_data is not None and obj.animation_data.use_tweak_mode:
+            cls.poll_message_set("Exit NLA tweak mode first")
+            return False
         if not output.has_output(obj):
             cls.poll_message_set("Nothing to clear: the armature has not been segmented")
             return False
         return True
 
     def execute(self, context):
-        counts = output.clear_output(context.active_object, bpy.data)
-        self.report({'INFO'}, f"Removed {counts['markers']} markers, {counts['tracks']} tracks")
+        removal = output.clear_output(context.active_object, bpy.data)
+        text = (f"Removed {removal.markers} markers, {removal.pose_markers} pose markers, "
+                f"{removal.tracks} tracks")
+        notes = removal.notes()
+        self.report({'WARNING'} if notes else {'INFO'}, "; ".join([text, *notes]))
         return {'FINISHED'}
 
 

@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from ..operators import output
+from ..operators import output, stored
 
 #: A run of the Behavior String: a cluster letter and its length in frames.
 _RUN = re.compile(r"[A-Za-z]\d+")
@@ -110,7 +110,12 @@ class _BehaviorPanel:
     def draw_results(self, context):
         layout = self.layout
         obj, action = _active_action(context)
-        summary = output.load_summary(action) if action is not None else None
+        try:
+            summary = stored.read_summary(action) if action is not None else None
+        except stored.StoredResultsError as exc:
+            for part in str(exc).split(": "):
+                layout.label(text=part, icon='ERROR')
+            return
         if summary is None:
             layout.label(text="Not segmented yet")
             return

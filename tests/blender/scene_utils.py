@@ -2,6 +2,7 @@
 
 import hashlib
 import math
+import re
 
 import numpy as np
 
@@ -153,11 +154,22 @@ def fcurve_digest(action, slot=None):
     return h.hexdigest()
 
 
+def _props(id_data, only=""):
+    """Custom properties as text (the report's run times vary: its presence only; a record's
+    random action id: its place only)."""
+    def text(v):
+        v = str(v.to_dict() if hasattr(v, "to_dict") else v.to_list() if hasattr(v, "to_list") else v)
+        return re.sub(r"\b[0-9a-f]{32}\b", "<id>", v)
+    return {k: ("<report>" if k == "bs_segment_report" else text(id_data[k]))
+            for k in id_data.keys() if k.startswith(only)}
+
+
 def snapshot(bpy):
     """Everything the extension could write, as plain values (for 'nothing changed' checks)."""
     state = {"scenes": {}, "objects": {}, "actions": {}}
     for sc in bpy.data.scenes:
-        state["scenes"][sc.name] = sorted((m.name, m.frame) for m in sc.timeline_markers)
+        state["scenes"][sc.name] = {"markers": sorted((m.name, m.frame) for m in sc.timeline_markers),
+                                    "props": _props(sc, only="bs_segment_")}
     for ob in bpy.data.objects:
         adt = ob.animation_data
         tracks = []
@@ -165,40 +177,42 @@ def snapshot(bpy):
             for tr in adt.nla_tracks:
                 tracks.append((tr.name, tr.mute, [(s.name, s.frame_start, s.frame_end,
                                                     s.action.name if s.action else None) for s in tr.strips]))
-        state["objects"][ob.name] = {
-            "props": sorted(ob.keys()),
+        state["objects"][ob.name_full] = {
+            "props": _props(ob),
             "action": adt.action.name if adt and adt.action else None,
             "tracks": tracks,
         }
     for act in bpy.data.actions:
-        state["actions"][act.name] = {
-            "props": sorted(act.keys()),
+        state["actions"][act.name_full] = {
+            "props": _props(act),
             "pose_markers": sorted((m.name, m.frame) for m in act.pose_markers),
             "digest": fcurve_digest(act),
         }
     return state
 
 
-def _record(obj):
-    import json
-    raw = obj.get("bs_segment_output")
-    return json.loads(raw) if raw else {}
+def _ownership():
+    """The installed extension's operators.ownership (the records of what is ours)."""
+    import sys
+    return next(m for n, m in sys.modules.items() if n.endswith(".operators.ownership") and "behavior_string" in n)
 
 
 def own_tracks(obj):
-    """The NLA tracks the extension recorded as its own."""
-    names = set(_record(obj).get("tracks", []))
-    return [t for t in obj.animation_data.nla_tracks if t.name in names]
+    """The NLA tracks the extension recorded as its own (by the action's record)."""
+    return _ownership().own_tracks(obj)
 
 
 def own_markers(markers, obj=None):
-    """The markers the extension recorded (by name and frame) for ``obj`` (default: the active object)."""
+    """The markers the extension recorded for ``obj``'s action (default: the active object)."""
     import bpy
     obj = obj or bpy.context.active_object
-    rec = _record(obj)
-    key = "pose_markers" if markers.bl_rna.identifier == "ActionPoseMarkers" else "timeline_markers"
-    want = {(n, int(f)) for n, f in rec.get(key, [])}
-    return [m for m in markers if (m.name, int(m.frame)) in want]
+    action = obj.animation_data.action if obj is not None and obj.animation_data else None
+    if action is None:
+        return []
+    own = _ownership()
+    if markers.bl_rna.identifier == "ActionPoseMarkers":
+        return own.own_pose_markers(action)
+    return own.own_timeline_markers(markers.id_data, action)
 
 
 def close(a, b, tol=1e-6):
