@@ -37,8 +37,8 @@ Additions to this schema add fields; a change of meaning bumps the version.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
+
+from . import output_files
 
 __all__ = ["SCHEMA", "behavior_name", "to_report", "write_json_atomic", "write_text_atomic"]
 
@@ -90,23 +90,17 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
     return rep
 
 
-def write_text_atomic(text, path):
-    """Write ``text`` to ``path`` through a temporary file and a rename: never half-written."""
-    path = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".bs_segment-", dir=folder)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+def write_text_atomic(text, path, *, inputs=(), label="output"):
+    """Write ``text`` to ``path`` by the output rule of :mod:`.output_files` (never half-written,
+    never over an input, a device, a FIFO, a directory or a read-only file)."""
+    return output_files.write_text(path, text, inputs=inputs, label=label)
 
 
-def write_json_atomic(data, path):
+def json_text(data):
+    """The report's JSON text (indented, one trailing newline)."""
+    return json.dumps(data, indent=2) + "\n"
+
+
+def write_json_atomic(data, path, *, inputs=(), label="output"):
     """Write JSON to ``path`` atomically (see :func:`write_text_atomic`)."""
-    write_text_atomic(json.dumps(data, indent=2) + "\n", path)
+    return write_text_atomic(json_text(data), path, inputs=inputs, label=label)

@@ -16,7 +16,8 @@ import argparse
 import os
 import sys
 
-from ..bs_segment.report import write_json_atomic as _core_write_json_atomic
+from ..bs_segment import output_files
+from ..bs_segment.report import json_text
 
 PROG = "bs_segment"
 BATCH_SCHEMA = "bs_segment.blender_batch/1"
@@ -108,12 +109,31 @@ def _scene_of(bpy, obj):
     return obj.users_scene[0] if obj.users_scene else scene
 
 
-def write_json_atomic(path, data):
-    """The core's atomic JSON writer, with the batch command's message for a missing folder."""
-    folder = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(folder):
-        raise BadInput(f"folder of --json does not exist: {folder}")
-    _core_write_json_atomic(data, path)
+def _inputs(args):
+    """Every file the run reads (never written over): the .blend and the Acclaim files."""
+    files = [args.blend] if args.blend else []
+    return files + list(args.import_files or []) + ([args.asf] if args.asf else [])
+
+
+def _check_outputs(args, blend_path):
+    """The output rule (:mod:`bs_segment.output_files`) for --json, --save-as and --save,
+    before any work: a bad output is exit 2 with nothing written."""
+    inputs = _inputs(args) + ([blend_path] if blend_path else [])
+    saved = None
+    if args.save_as:
+        saved = args.save_as
+        save_inputs = [f for f in inputs if not (blend_path and output_files._same(f, blend_path))]
+        output_files.check_output(args.save_as, inputs=save_inputs, label="--save-as")
+    elif args.save and blend_path:
+        saved = blend_path
+        output_files.check_output(blend_path, label="--save")
+    if args.json not in (None, "-"):
+        output_files.check_output(args.json, inputs=inputs, label="--json")
+        if saved is not None:
+            target = os.path.realpath(args.json)
+            for other in (saved, saved + "1"):          # Blender keeps the old file as .blend1
+                if target == os.path.realpath(other):
+                    raise BadInput(f"--json {args.json} is the file the save writes ({other})")
 
 
 def _import_acclaim(bpy, args):
@@ -136,22 +156,25 @@ def _run(argv, out):
     from .pipeline import SegmentFailed, segment_object
 
     args = build_parser().parse_args(list(argv))
+    _check_numbers(args)
     if args.library:
         from . import library
         return library.run(args, out, sys.stderr, _params(args))
-    if args.json is not None and not os.path.isdir(os.path.dirname(os.path.abspath(args.json))):
-        raise BadInput(f"folder of --json does not exist: {os.path.dirname(os.path.abspath(args.json))}")
+    if (args.save or args.save_as) and args.dry_run:
+        raise BadInput("--save and --dry-run exclude each other")
+    if args.blend is not None and not os.path.isfile(args.blend):
+        raise BadInput(f"no such .blend file: {args.blend}")
+    if args.save and not (args.blend or bpy.data.filepath):
+        raise BadInput("--save needs a .blend file (give one, or use --save-as)")
+    try:
+        _check_outputs(args, os.path.abspath(args.blend) if args.blend else (bpy.data.filepath or None))
+    except output_files.OutputFileError as exc:
+        raise BadInput(str(exc)) from exc
     if args.blend is not None:
-        if not os.path.isfile(args.blend):
-            raise BadInput(f"no such .blend file: {args.blend}")
         try:
             bpy.ops.wm.open_mainfile(filepath=os.path.abspath(args.blend), load_ui=False)
         except RuntimeError as exc:
             raise BadInput(f"cannot open {args.blend}: {' '.join(str(exc).split())}") from exc
-    if (args.save or args.save_as) and args.dry_run:
-        raise BadInput("--save and --dry-run exclude each other")
-    if args.save and not bpy.data.filepath:
-        raise BadInput("--save needs a .blend file (give one, or use --save-as)")
     params = _params(args)
     names = args.armature
     if args.import_files:
@@ -185,18 +208,48 @@ def _run(argv, out):
             print(f"{obj.name} ({outcome.source.action.name}): {outcome.message()}: "
                   f"{outcome.summary['behavior_string']}", file=out)
 
+    # The report waits, fully written beside its target, until the .blend is saved.
+    pending = None
     if args.json is not None:
-        write_json_atomic(args.json, {
+        text = json_text({
             "schema": BATCH_SCHEMA,
             "blend_file": bpy.data.filepath or None,
             "params": _py(params),
             "armatures": entries,
         })
+        if args.json == "-":
+            out.write(text)
+        else:
+            try:
+                pending = output_files.prepare(args.json, text, inputs=_inputs(args), label="--json")
+            except output_files.OutputFileError as exc:
+                raise BadInput(str(exc)) from exc
+    try:
+        _save(bpy, args)
+    except RuntimeError as exc:
+        if pending is not None:
+            pending.discard()
+        raise BadInput(f"cannot save the .blend file: {' '.join(str(exc).split())}") from exc
+    if pending is not None:
+        pending.commit()
+    return 0
+
+
+def _save(bpy, args):
+    """--save-as / --save (Blender writes the .blend beside it and renames it into place)."""
     if args.save_as:
         bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save_as))
     elif args.save:
         bpy.ops.wm.save_mainfile()
-    return 0
+
+
+def _check_numbers(args):
+    """Numeric options the core does not see, checked at the boundary."""
+    import math
+    if args.import_step < 1:
+        raise BadInput(f"--import-step must be a whole number of frames >= 1, got {args.import_step}")
+    if not (math.isfinite(args.import_scale) and 0 < args.import_scale <= 1e6):
+        raise BadInput(f"--import-scale must be a finite multiplier in (0, 1e6], got {args.import_scale:g}")
 
 
 def run_batch(argv, *, out=None, err=None):
