@@ -16,7 +16,8 @@ import time
 from . import __version__
 from .errors import BSSegmentError
 from .evaluate import micro_average, precision_recall, read_ground_truth
-from .io import read_motion
+from .io import input_files, read_motion
+from .output_files import check_outputs
 from .pipeline import segment
 from .presets import PARAMETERS, PRESETS
 from .report import to_report, write_json_atomic, write_text_atomic
@@ -85,11 +86,37 @@ class _Progress:
             sys.stderr.flush()
 
 
-def _check_output_dir(path):
-    if path and path != "-":
-        folder = os.path.dirname(os.path.abspath(path))
-        if not os.path.isdir(folder):
-            raise BSSegmentError(f"{path}: the folder {folder} does not exist")
+#: --fps range: a source frame rate in frames per second
+FPS_RANGE = (1.0, 10000.0)
+
+
+def _fps(text):
+    """argparse type of --fps: a finite frame rate in FPS_RANGE."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a frame rate in frames per second, got {text!r}") from None
+    lo, hi = FPS_RANGE
+    if not (lo <= value <= hi):     # also false for nan
+        raise argparse.ArgumentTypeError(f"must be a frame rate from {lo:g} to {hi:g} frames per second, got {text}")
+    return value
+
+
+def _seed(text):
+    """argparse type of demo --seed: a whole number from 0 to 2**32 - 1 (numpy's seed range)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if not 0 <= value < 2 ** 32:
+        raise argparse.ArgumentTypeError(f"must be a whole number from 0 to {2 ** 32 - 1}, got {text}")
+    return value
+
+
+def _inputs(args):
+    """Every file the command reads: never written over."""
+    files = input_files(args.file, asf=args.asf) if getattr(args, "file", None) else []
+    return files + [f for f in (getattr(args, "ground_truth", None),) if f]
 
 
 def _truth_for(args, motion):
@@ -109,8 +136,8 @@ def _guess_trial(source):
 
 
 def cmd_segment(args):
-    _check_output_dir(args.json)
-    _check_output_dir(args.svg)
+    inputs = _inputs(args)
+    check_outputs({"--json": args.json, "--svg": args.svg}, inputs=inputs)
     t0 = time.perf_counter()
     motion = read_motion(args.file, asf=args.asf, fps=args.fps)
     t_read = time.perf_counter() - t0
@@ -129,13 +156,13 @@ def cmd_segment(args):
             truth = (trial.labels_per_frame(motion.n_frames, motion.frame_start),
                      [(lo - motion.frame_start, hi - motion.frame_start) for lo, hi in trial.windows])
         write_text_atomic(render_svg(result, title=motion.source or "", frame_start=motion.frame_start,
-                                      truth=truth), args.svg)
+                                      truth=truth), args.svg, inputs=inputs, label="--svg")
     if args.json == "-":
         json.dump(rep, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
         if args.json:
-            write_json_atomic(rep, args.json)
+            write_json_atomic(rep, args.json, inputs=inputs, label="--json")
         _print_summary(rep)
     return 0
 
@@ -179,6 +206,7 @@ def cmd_evaluate(args):
 def cmd_demo(args):
     from .synthetic import make_synthetic_take
 
+    check_outputs({"--svg": args.svg})
     motion, truth = make_synthetic_take(seed=args.seed, sequence=[0, 1, 2, 0, 3, 1])
     print(f"synthetic take (seed {args.seed}): {motion.n_frames} frames at {motion.fps:g} fps, "
           f"{len(set(truth.behaviors))} behaviours, clips {truth.behaviors}")
@@ -191,9 +219,9 @@ def cmd_demo(args):
                           [(lo + motion.frame_start, hi + motion.frame_start) for lo, hi in truth.windows])
     print(f"demo score: precision {pr.precision:.3f}, recall {pr.recall:.3f} ({pr.tp} of {pr.n_true} true cuts)")
     if args.svg:
-        _check_output_dir(args.svg)
         write_text_atomic(render_svg(result, title="synthetic demo", frame_start=motion.frame_start,
-                                      truth=([truth.names[b] for b in truth.labels], truth.windows)), args.svg)
+                                      truth=([truth.names[b] for b in truth.labels], truth.windows)), args.svg,
+                          label="--svg")
         print(f"picture: {args.svg}")
     return 0
 
@@ -223,7 +251,8 @@ def build_parser():
     s = sub.add_parser("segment", help="segment a motion file")
     s.add_argument("file", help=".amc, .bvh, .npy or .csv")
     s.add_argument("--asf", help="skeleton for an .amc file (default: SUBJECT.asf beside it)")
-    s.add_argument("--fps", type=float, help="frame rate (required for arrays; AMC default 120)")
+    s.add_argument("--fps", type=_fps, help="frame rate in frames per second, 1-10000 (required for arrays; "
+                                            "AMC default 120)")
     s.add_argument("--json", metavar="OUT", help="write the JSON report here ('-' for stdout)")
     s.add_argument("--svg", metavar="OUT", help="write a picture of the decision graph and segments")
     s.add_argument("--ground-truth", metavar="GT", help="ground-truth file to score against and draw")
@@ -234,7 +263,7 @@ def build_parser():
     e = sub.add_parser("evaluate", help="segment a file and score it against ground truth")
     e.add_argument("file")
     e.add_argument("--asf")
-    e.add_argument("--fps", type=float)
+    e.add_argument("--fps", type=_fps)
     e.add_argument("--ground-truth", required=True, metavar="GT")
     e.add_argument("--trial")
     e.add_argument("--quiet", action="store_true")
@@ -245,7 +274,8 @@ def build_parser():
     lib.add_argument("--out", required=True, metavar="DIR",
                      help="output folder: a report per take (the source tree mirrored), index.jsonl, clips.csv")
     lib.add_argument("--asf", help="skeleton for every .amc (default: SUBJECT.asf beside each)")
-    lib.add_argument("--fps", type=float, help="frame rate of array takes (overrides BVH/AMC rates)")
+    lib.add_argument("--fps", type=_fps, help="frame rate of array takes in frames per second, 1-10000 "
+                                              "(overrides BVH/AMC rates)")
     lib.add_argument("--jobs", type=int, default=None, metavar="N", help="takes at once (default: the cores)")
     lib.add_argument("--max-memory", metavar="SIZE",
                      help="memory the running takes may use together, e.g. 8G (default: 80%% of the free memory); "
@@ -258,7 +288,7 @@ def build_parser():
     _add_params(lib)
     lib.set_defaults(func=cmd_library)
     d = sub.add_parser("demo", help="run the whole pipeline on a generated take with known answers")
-    d.add_argument("--seed", type=int, default=0)
+    d.add_argument("--seed", type=_seed, default=0)
     d.add_argument("--preset", choices=sorted(PRESETS), default="default")
     d.add_argument("--svg", metavar="OUT")
     d.set_defaults(func=cmd_demo)
@@ -271,15 +301,26 @@ def main(argv=None):
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
             raise _UsageError("choose a command: segment, evaluate, library or demo (see --help)")
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()          # a closed pipe shows here, not at exit
+        return status
     except _UsageError as exc:
         sys.stderr.write(f"error: {exc} (try --help)\n")
         return 2
     except BSSegmentError as exc:
-        sys.stderr.write(f"error: {exc}\n")
+        sys.stderr.write(f"error: {' '.join(str(exc).split())}\n")
         return 2
+    except BrokenPipeError:
+        # the reader of stdout went away (``| head``): no message, the shell's status for SIGPIPE
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141
     except OSError as exc:
-        sys.stderr.write(f"error: {exc.filename or ''}: {exc.strerror or exc}\n")
+        where = f"{exc.filename}: " if exc.filename else ""
+        sys.stderr.write(f"error: {where}{exc.strerror or exc}\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")

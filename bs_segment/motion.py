@@ -4,11 +4,32 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
-__all__ = ["Joint", "Motion", "JOINT_KINDS"]
+from .errors import MotionError
+
+__all__ = ["Joint", "Motion", "JOINT_KINDS", "FPS_RANGE", "MAX_ABS_VALUE", "check_fps"]
 
 JOINT_KINDS = ("euler", "quaternion", "axis_angle", "translation", "raw")
+
+#: Source frame rates a motion may have, in frames per second.
+FPS_RANGE = (1.0, 10000.0)
+#: Largest magnitude of a value: beyond it squared frame distances overflow to infinity.
+MAX_ABS_VALUE = 1e100
+
+
+def check_fps(fps, what="frame rate"):
+    """``fps`` as a float when it is a finite rate in :data:`FPS_RANGE`, else MotionError."""
+    try:
+        value = float(fps)
+    except (TypeError, ValueError):
+        raise MotionError(f"{what} must be a number of frames per second, got {fps!r}") from None
+    lo, hi = FPS_RANGE
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise MotionError(f"{what} must be from {lo:g} to {hi:g} frames per second, got {value:g}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -83,7 +104,15 @@ class Motion:
             raise ValueError("Motion.values must be 2-D (frames x channels)")
         if len(self.channels) != self.values.shape[1]:
             raise ValueError("Motion.channels must name every column of values")
-        self.fps = float(self.fps)
+        if self.values.size and not np.all(np.isfinite(self.values)):
+            f, c = np.argwhere(~np.isfinite(self.values))[0]
+            raise MotionError(f"the motion holds a missing or infinite value (frame {int(f) + int(self.frame_start)}, "
+                              f"channel {self.channels[int(c)]})")
+        if self.values.size and np.abs(self.values).max() > MAX_ABS_VALUE:
+            big = float(np.abs(self.values).max())
+            raise MotionError(f"values up to {big:.3g} are too large to compare (at most {MAX_ABS_VALUE:g}): "
+                              "rescale the data")
+        self.fps = check_fps(self.fps)
         self.frame_start = int(self.frame_start)
 
     @property

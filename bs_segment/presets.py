@@ -12,27 +12,42 @@ the largest density), so it carries across frame rates and skeleton units.
 
 from __future__ import annotations
 
+import math
+
 from .errors import ParameterError
 from .features import ROTATIONS
 
 __all__ = ["PARAMETERS", "PRESETS", "DEFAULT_CHANGES", "resolve_params"]
 
 
+def _unit(name):
+    """The unit a parameter is given in, for error messages (from its name)."""
+    for suffix, unit in (("_seconds", " seconds"), ("_fps", " frames per second"), ("_rate", " degrees per second")):
+        if name.endswith(suffix):
+            return unit
+    return ""
+
+
 def _num(lo=None, hi=None, lo_open=False, hi_open=False, integer=False, none_ok=False):
     def check(name, v):
         if v is None and none_ok:
             return None
+        unit = _unit(name)
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ParameterError(f"{name} must be a number, got {v!r}")
+            raise ParameterError(f"{name} must be a number{unit and ' in' + unit}, got {v!r}")
+        try:
+            finite = math.isfinite(v)
+        except OverflowError:       # an int beyond float range
+            finite = False
+        if not finite:
+            raise ParameterError(f"{name} must be a finite number{unit and ' in' + unit}, got {v}")
         if integer and int(v) != v:
             raise ParameterError(f"{name} must be a whole number, got {v!r}")
         v = int(v) if integer else float(v)
-        if v != v:
-            raise ParameterError(f"{name} must be a number, got nan")
         if lo is not None and (v < lo or (lo_open and v == lo)):
-            raise ParameterError(f"{name} must be {'>' if lo_open else '>='} {lo}, got {v}")
+            raise ParameterError(f"{name} must be {'>' if lo_open else '>='} {lo}{unit}, got {v}{unit}")
         if hi is not None and (v > hi or (hi_open and v == hi)):
-            raise ParameterError(f"{name} must be {'<' if hi_open else '<='} {hi}, got {v}")
+            raise ParameterError(f"{name} must be {'<' if hi_open else '<='} {hi}{unit}, got {v}{unit}")
         return v
     return check
 
@@ -66,8 +81,8 @@ def _bones(name, v):
 PARAMETERS = {
     "rotation": (_choice(ROTATIONS), "pose representation: euler (paper, raw angles), unwrap, expmap"),
     "analysis_fps": (_num(1.0, 1000.0, none_ok=True), "analyse at this rate (None: the source rate)"),
-    "alpha": (_num(0.0, lo_open=True), "weight of the pose distance (Eq. 2)"),
-    "beta": (_num(0.0), "weight of the speed difference (Eq. 2)"),
+    "alpha": (_num(0.0, 1e6, lo_open=True), "weight of the pose distance (Eq. 2)"),
+    "beta": (_num(0.0, 1e6), "weight of the speed difference (Eq. 2)"),
     "neighbor_share": (_num(0.0, 0.5, lo_open=True, hi_open=True), "d_c: average share of points within d_c"),
     "min_neighbors": (_num(0.0), "d_c: at least this many neighbours on average, whatever the share (short takes)"),
     "center_rule": (_choice(("gap", "delta")),

@@ -99,11 +99,19 @@ def _keyed(by_path, pbone, prop, size):
     return [by_path.get((path, i)) for i in range(size)]
 
 
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
 def _sampled(curves, current, frames):
     """``(len(frames), len(curves))`` values; a channel without a curve keeps ``current``."""
     block = np.empty((len(frames), len(curves)), dtype=np.float64)
     for i, fc in enumerate(curves):
         block[:, i] = _sample(fc, frames) if fc is not None else current[i]
+        # Blender stores an infinite key as the largest float32: both are a gap, not a pose
+        bad = ~(np.abs(block[:, i]) < _FLOAT32_MAX)
+        if fc is not None and bad.any():
+            raise ReadError(f"F-curve {fc.data_path}[{fc.array_index}] holds a missing or infinite value "
+                            f"at frame {int(frames[np.argmax(bad)])}")
     return block
 
 

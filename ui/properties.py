@@ -32,6 +32,12 @@ def _on_preset(self, _context):
 _DEFAULTS = _preset_values("default")
 
 
+def _on_analysis_fps(self, _context):
+    """0 is the action's own rate; from there on the core needs at least 1 sample per second."""
+    if 0.0 < self.analysis_fps < 1.0:
+        self.analysis_fps = 1.0
+
+
 class BSSEG_PG_settings(bpy.types.PropertyGroup):
     preset: EnumProperty(
         name="Preset",
@@ -65,8 +71,9 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     analysis_fps: FloatProperty(
         name="Analysis Rate",
-        description="Poses per second the analysis looks at (0 = every frame of the action); lower is faster",
+        description="Poses per second the analysis looks at, 1-1000 (0 = every frame of the action); lower is faster",
         default=120.0, min=0.0, max=1000.0, soft_max=240.0,
+        update=_on_analysis_fps,
     )
     neighbor_share: FloatProperty(
         name="Neighbourhood Size",

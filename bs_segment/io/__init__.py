@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import os
 
-from ..errors import MotionFileError
+from ..errors import MotionError, MotionFileError
+from ..motion import check_fps
 from .amc import CMU_FPS, read_amc
 from .array import read_array
 from .asf import Bone, Skeleton, read_asf
 from .bvh import read_bvh
 
-__all__ = ["read_motion", "read_amc", "read_asf", "read_bvh", "read_array", "Skeleton", "Bone", "CMU_FPS"]
+__all__ = ["read_motion", "input_files", "read_amc", "read_asf", "read_bvh", "read_array", "Skeleton", "Bone", "CMU_FPS"]
 
 
 def read_motion(path, *, asf=None, fps=None):
@@ -28,6 +29,11 @@ def read_motion(path, *, asf=None, fps=None):
     """
     p = os.fspath(path)
     ext = os.path.splitext(p)[1].lower()
+    if fps is not None:
+        try:
+            fps = check_fps(fps)
+        except MotionError as exc:
+            raise MotionFileError(p, str(exc)) from None
     if ext == ".amc":
         if asf is None:
             asf = _sibling_asf(p)
@@ -40,6 +46,17 @@ def read_motion(path, *, asf=None, fps=None):
     if ext in (".npy", ".csv"):
         return read_array(p, fps=fps)
     raise MotionFileError(p, f"unsupported file type {ext or '(none)'!r}: use .amc, .bvh, .npy or .csv")
+
+
+def input_files(path, *, asf=None):
+    """The files :func:`read_motion` reads for ``path`` (the motion, and an AMC's skeleton)."""
+    p = os.fspath(path)
+    files = [p]
+    if os.path.splitext(p)[1].lower() == ".amc":
+        skel = asf if asf is not None else _sibling_asf(p)
+        if skel is not None and not hasattr(skel, "bones"):
+            files.append(os.fspath(skel))
+    return files
 
 
 def _sibling_asf(amc_path):

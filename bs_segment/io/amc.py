@@ -10,12 +10,13 @@ value count), which is exact for the raw-Euler pose and close for the rotation-v
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
-from ..errors import MotionFileError
-from ..motion import Joint, Motion
+from ..errors import MotionError, MotionFileError
+from ..motion import Joint, Motion, check_fps
 from ._text import is_number, read_lines
 from .asf import Skeleton, read_asf
 
@@ -71,6 +72,10 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
         number belongs, an empty file, a bone the skeleton does not have.
     """
     path = os.fspath(path)
+    try:
+        fps = check_fps(fps)
+    except MotionError as exc:
+        raise MotionFileError(path, str(exc)) from None
     skel = read_asf(asf) if asf is not None and not isinstance(asf, Skeleton) else asf
     lines = read_lines(path)
     radians = skel is not None and skel.angle_unit == "rad"
@@ -130,6 +135,9 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
         except ValueError:
             bad = next(t for t in tokens[1:] if not is_number(t))
             raise MotionFileError(path, f"bone {bone!r}: {bad!r} is not a number", lineno) from None
+        if not all(math.isfinite(v) for v in vals):
+            bad = next(t for t, v in zip(tokens[1:], vals) if not math.isfinite(v))
+            raise MotionFileError(path, f"bone {bone!r}: {bad!r} is not a finite number", lineno)
         if layout is None:
             if any(b == bone for b, _ in first_layout):
                 raise MotionFileError(path, f"bone {bone!r} appears twice in frame {frame_numbers[-1]}", lineno)

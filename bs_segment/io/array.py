@@ -11,11 +11,54 @@ import os
 
 import numpy as np
 
-from ..errors import MotionFileError
-from ..motion import Motion
+from ..errors import MotionError, MotionFileError
+from ..motion import MAX_ABS_VALUE, Motion, check_fps
 from ._text import is_number, read_lines
 
 __all__ = ["read_array"]
+
+
+#: Largest .npy array read, in bytes of data.
+MAX_NPY_BYTES = 1 << 32
+
+
+def _npy_header(fh, path):
+    """(shape, dtype) from the .npy header, before any data is read."""
+    fmt = np.lib.format
+    try:
+        version = fmt.read_magic(fh)
+        header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+        shape, _fortran, dtype = header(fh)
+    except (ValueError, OSError, EOFError) as exc:
+        msg = " ".join(str(exc).split()) or exc.__class__.__name__
+        raise MotionFileError(path, f"not a readable .npy array ({msg})") from None
+    return shape, dtype
+
+
+def _read_npy(path):
+    try:
+        with open(path, "rb") as fh:
+            shape, dtype = _npy_header(fh, path)
+    except FileNotFoundError:
+        raise MotionFileError(path, "no such file") from None
+    except IsADirectoryError:
+        raise MotionFileError(path, "is a directory, not a file") from None
+    except OSError as exc:
+        raise MotionFileError(path, f"cannot read: {exc.strerror or exc}") from None
+    if len(shape) != 2 or shape[0] == 0 or shape[1] == 0:
+        raise MotionFileError(path, f"expected a 2-D array of at least one frame and one channel "
+                                    f"(frames x channels), got shape {tuple(shape)}")
+    if dtype.kind not in "biuf":
+        raise MotionFileError(path, f"expected numbers, got dtype {dtype}")
+    nbytes = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+    if nbytes > MAX_NPY_BYTES:
+        raise MotionFileError(path, f"{nbytes / (1 << 20):g} MiB of data is larger than the "
+                                    f"{MAX_NPY_BYTES / (1 << 20):g} MiB limit for .npy motions")
+    try:
+        return np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        msg = " ".join(str(exc).split()) or exc.__class__.__name__
+        raise MotionFileError(path, f"not a readable .npy array ({msg})") from None
 
 
 def read_array(path, *, fps=None, frame_start=0) -> Motion:
@@ -23,17 +66,12 @@ def read_array(path, *, fps=None, frame_start=0) -> Motion:
     path = os.fspath(path)
     if fps is None:
         raise MotionFileError(path, "array files carry no frame rate: give fps (--fps on the command line)")
+    try:
+        fps = check_fps(fps)
+    except MotionError as exc:
+        raise MotionFileError(path, str(exc)) from None
     if path.lower().endswith(".npy"):
-        try:
-            values = np.load(path, allow_pickle=False)
-        except FileNotFoundError:
-            raise MotionFileError(path, "no such file") from None
-        except (ValueError, OSError) as exc:
-            raise MotionFileError(path, f"not a readable .npy array ({exc})") from None
-        if values.ndim != 2 or values.shape[0] == 0:
-            raise MotionFileError(path, f"expected a 2-D array (frames x channels), got shape {values.shape}")
-        if not np.issubdtype(values.dtype, np.number):
-            raise MotionFileError(path, f"expected numbers, got dtype {values.dtype}")
+        values = _read_npy(path)
         names = None
     else:
         lines = [(n, s) for n, s in read_lines(path) if s.strip()]
@@ -61,6 +99,10 @@ def read_array(path, *, fps=None, frame_start=0) -> Motion:
     if not np.all(np.isfinite(values)):
         r = int(np.argwhere(~np.isfinite(values))[0][0])
         raise MotionFileError(path, f"row {r + 1} holds a missing or infinite value")
+    if np.abs(values).max() > MAX_ABS_VALUE:
+        r = int(np.argmax(np.abs(values).max(axis=1)))
+        raise MotionFileError(path, f"row {r + 1} holds {np.abs(values).max():.3g}, too large to compare "
+                                    f"(at most {MAX_ABS_VALUE:g}): rescale the data")
     if names and names[0].lower() == "frame":
         frames = values[:, 0]
         if np.any(np.diff(frames) != 1):

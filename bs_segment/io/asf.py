@@ -9,6 +9,7 @@ rotation order), degrees of freedom, limits and parent. Windows line endings and
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -87,6 +88,8 @@ def _floats(path, lineno, tokens, count=None):
         raise MotionFileError(path, f"expected numbers, got {' '.join(tokens)!r}", lineno) from None
     if count is not None and len(vals) != count:
         raise MotionFileError(path, f"expected {count} numbers, got {len(vals)}", lineno)
+    if not all(math.isfinite(v) for v in vals):
+        raise MotionFileError(path, f"expected finite numbers, got {' '.join(tokens)!r}", lineno)
     return vals
 
 

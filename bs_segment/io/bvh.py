@@ -9,12 +9,13 @@ BVH has no frame numbers: frames count from 1, as Blender's BVH importer places 
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
-from ..errors import MotionFileError
-from ..motion import Joint, Motion
+from ..errors import MotionError, MotionFileError
+from ..motion import Joint, Motion, check_fps
 from ._text import read_lines
 
 __all__ = ["read_bvh", "BvhJoint"]
@@ -134,14 +135,20 @@ def read_bvh(path) -> Motion:
                 n_frames = int(s.split(":", 1)[1])
             except ValueError:
                 raise MotionFileError(path, "Frames: needs a count", lineno) from None
+            if n_frames < 1:
+                raise MotionFileError(path, f"Frames: must be a count of at least 1, got {n_frames}", lineno)
             continue
         if low.startswith("frame time:"):
             try:
                 frame_time = float(s.split(":", 1)[1])
             except ValueError:
                 raise MotionFileError(path, "Frame Time: needs a number", lineno) from None
-            if frame_time <= 0:
+            if not frame_time > 0:
                 raise MotionFileError(path, "Frame Time must be positive", lineno)
+            try:
+                check_fps(1.0 / frame_time, f"Frame Time {frame_time:g} s gives a rate that")
+            except MotionError as exc:
+                raise MotionFileError(path, str(exc), lineno) from None
             continue
         try:
             vals = [float(t) for t in s.split()]
@@ -149,6 +156,8 @@ def read_bvh(path) -> Motion:
             raise MotionFileError(path, "frame row holds text where numbers belong", lineno) from None
         if len(vals) != n_ch:
             raise MotionFileError(path, f"frame row has {len(vals)} values, expected {n_ch}", lineno)
+        if not all(math.isfinite(v) for v in vals):
+            raise MotionFileError(path, "frame row holds a NaN or infinite value", lineno)
         rows.append(vals)
     if n_frames is None or frame_time is None:
         raise MotionFileError(path, "MOTION needs 'Frames:' and 'Frame Time:'", motion_line)
