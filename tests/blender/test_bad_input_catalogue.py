@@ -1,4 +1,22 @@
-"""Every bad input gives its error and leaves the file exactly as it was."""
+"""The bad-input catalogue of the Blender side: every hostile input tried against the
+operators and the batch command, each with its exact outcome.
+
+* The Segment operator refused: an ERROR report (``bpy.ops`` raises it as RuntimeError),
+  CANCELLED, and the file's state (:func:`scene_utils.snapshot`: markers, tracks, custom
+  properties, every F-curve bit for bit) unchanged.
+* Stored results or records corrupted by hand: Split and Extract refuse with the reason,
+  Segment replaces them and says so once, Clear removes them; the panel draws the reason.
+* The batch command (in this process): exit 2, one ``bs_segment: error:`` line, and every
+  file of the folder bit-identical, before any work.
+
+The command line's catalogue is tests/core/test_bad_input_catalogue.py.
+"""
+
+import hashlib
+import io
+import json
+import os
+import stat
 
 import numpy as np
 import pytest
@@ -83,7 +101,44 @@ def case_nla_tweak_mode(bpy, motion):
     return "tweak mode"
 
 
-CASES = [case_nla_tweak_mode, case_no_active_object, case_mesh_active, case_no_action, case_no_rotation_curves,
+def _set_key(obj, action, value):
+    """One keyframe of one rotation F-curve set to ``value`` (a capture gap, a unit slip)."""
+    fc = next(f for f in su._fcurves(action, getattr(obj.animation_data, "action_slot", None))
+              if "rotation" in f.data_path)
+    fc.keyframe_points[10].co[1] = value
+    fc.update()
+
+
+def case_nan_keyframe(bpy, motion):
+    obj, action = _rig(bpy, motion)
+    _set_key(obj, action, float("nan"))
+    return r'F-curve pose.bones\["root"\].rotation_euler\[0\] holds a missing or infinite value at frame 1[01]'
+
+
+
+def case_infinite_keyframe(bpy, motion):
+    obj, action = _rig(bpy, motion)
+    _set_key(obj, action, float("inf"))            # Blender stores the largest float32
+    return r'F-curve pose.bones\["root"\].rotation_euler\[0\] holds a missing or infinite value at frame 1[01]'
+
+
+
+def case_scene_rate_below_one_fps(bpy, motion):
+    _rig(bpy, motion)
+    bpy.context.scene.render.fps_base = 30.0 / 0.5          # 30 / 60 = 0.5 frames per second
+    return "frame rate must be from 1 to 10000 frames per second, got 0.5"
+
+
+def case_alpha_beyond_range(bpy, motion):
+    _rig(bpy, motion)
+    settings = bpy.context.scene.bs_segment
+    settings.use_custom = True
+    settings.alpha = 1e30
+    return "alpha must be <= 1000000.0"
+
+
+CASES = [case_nan_keyframe, case_infinite_keyframe, case_scene_rate_below_one_fps, case_alpha_beyond_range,
+         case_nla_tweak_mode, case_no_active_object, case_mesh_active, case_no_action, case_no_rotation_curves,
          case_too_few_frames, case_constant_pose, case_unknown_bone_filter, case_rotation_mode_mismatch]
 
 
@@ -137,3 +192,222 @@ def test_the_core_error_is_reported_not_raised_as_traceback(fresh, ext):
     assert result == {'CANCELLED'}
     assert fake.seen and fake.seen[0][0] == {'ERROR'} and "pose never changes" in fake.seen[0][1]
     assert "\n" not in fake.seen[0][1]
+
+
+def test_clear_in_nla_tweak_mode_is_refused_like_segment(fresh):
+    bpy = fresh
+    obj, _action = su.build_rig(bpy, su.take(seed=2)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    track = obj.animation_data.nla_tracks[0]
+    track.select = track.strips[0].select = True
+    obj.animation_data.use_tweak_mode = True
+    before = su.snapshot(bpy)
+    with pytest.raises(RuntimeError, match="Exit NLA tweak mode first"):
+        bpy.ops.bsseg.clear_segmentation()
+    assert su.snapshot(bpy) == before
+
+
+def test_panel_analysis_rate_below_one_is_raised_to_one(fresh):
+    settings = fresh.context.scene.bs_segment
+    for value, kept in ((0.5, 1.0), (0.0, 0.0), (1.0, 1.0), (24.0, 24.0)):
+        settings.analysis_fps = value
+        assert settings.analysis_fps == kept
+    settings.use_custom = True
+    settings.analysis_fps = 0.5
+    assert settings.core_params()["analysis_fps"] == 1.0
+
+
+# -- stored results and records corrupted by hand -----------------------------------------------------
+
+CORRUPT = {
+    "summary-wrong-shape": ("bs_segment_summary", '{"behaviors": "x"}'),
+    "summary-not-json": ("bs_segment_summary", "{not json"),
+    "summary-a-list": ("bs_segment_summary", "[]"),
+    "summary-clip-text": ("bs_segment_summary", None),          # a valid summary with one clip made text
+}
+
+SUMMARY_PROBLEM = {
+    "summary-wrong-shape": "unknown version None",
+    "summary-not-json": "not JSON",
+    "summary-a-list": "not a JSON object",
+    "summary-clip-text": "'behaviors' holds an entry that is not a behaviour with clips",
+}
+
+
+@pytest.fixture
+def segmented(fresh):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    return bpy, obj, action
+
+
+def _corrupt(action, how):
+    key, text = CORRUPT[how]
+    if text is None:
+        summary = json.loads(action[key])
+        summary["behaviors"][0]["clips"][0] = ["one", "two"]
+        text = json.dumps(summary)
+    action[key] = text
+
+
+def _problem(how):
+    return (f"The stored results of action 'RigAction' are unreadable ({SUMMARY_PROBLEM[how]}): "
+            "Segment the action again to replace them")
+
+
+@pytest.mark.parametrize("op", ["split_to_actions", "extract_cycle"])
+@pytest.mark.parametrize("how", list(CORRUPT))
+def test_split_and_extract_refuse_corrupted_results(segmented, op, how):
+    bpy, _obj, action = segmented
+    _corrupt(action, how)
+    before = su.snapshot(bpy)
+    with pytest.raises(RuntimeError) as info:
+        getattr(bpy.ops.bsseg, op)()
+    assert str(info.value).strip() == "Error: " + _problem(how)
+    assert su.snapshot(bpy) == before
+
+
+@pytest.mark.parametrize("how", list(CORRUPT))
+def test_segment_replaces_corrupted_results_and_says_so_once(segmented, capfd, how):
+    bpy, obj, action = segmented
+    first = su.snapshot(bpy)
+    _corrupt(action, how)
+    capfd.readouterr()
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    out = capfd.readouterr().out
+    assert "Warning: 3 cuts, 3 behaviours; " + _problem(how).split(":")[0] + ": replaced" in out
+    assert su.snapshot(bpy) == first                   # replaced, nothing duplicated
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert "Info: 3 cuts, 3 behaviours\n" in capfd.readouterr().out     # said once
+
+
+@pytest.mark.parametrize("how", list(CORRUPT))
+def test_clear_removes_corrupted_results(fresh, capfd, how):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    before = su.snapshot(bpy)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    _corrupt(action, how)
+    capfd.readouterr()
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert _problem(how).split(":")[0] + ": removed" in capfd.readouterr().out
+    assert su.snapshot(bpy) == before
+
+
+def test_panel_draws_the_problem_of_corrupted_results(segmented, ext):
+    from test_panels import _draw
+    bpy, _obj, action = segmented
+    _corrupt(action, "summary-wrong-shape")
+    labels = _draw(ext, bpy.context, "draw_results").labels
+    assert labels == ["The stored results of action 'RigAction' are unreadable (unknown version None)",
+                      "Segment the action again to replace them"]
+
+
+@pytest.mark.parametrize("where, text", [
+    ("action", "garbage"),
+    ("action", '{"version": 2, "id": "x", "pose_markers": 5, "rigs": []}'),
+    ("action", '{"version": 7}'),
+    ("scene", '{"version": 2, "actions": 5}'),
+    ("scene", "[]"),
+])
+def test_a_foreign_record_is_reported_once_then_replaced(fresh, capfd, where, text):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    (action if where == "action" else bpy.context.scene)[
+        "bs_segment_output" if where == "action" else "bs_segment_markers"] = text
+    capfd.readouterr()
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    out = capfd.readouterr().out
+    if where == "action":
+        assert "Warning: 3 cuts, 3 behaviours; the record on action 'RigAction'" in out
+        assert "nothing it names was removed" in out
+    first = su.snapshot(bpy)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert "Info: 3 cuts, 3 behaviours\n" in capfd.readouterr().out
+    assert su.snapshot(bpy) == first
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert not su.own_tracks(obj) and not su.own_markers(bpy.context.scene.timeline_markers)
+
+
+# -- the batch command ---------------------------------------------------------------------------------
+
+@pytest.fixture
+def blend_folder(fresh, tmp_path):
+    bpy = fresh
+    su.build_rig(bpy, su.take(seed=1)[0])
+    path = tmp_path / "scene.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    (tmp_path / "old.json").write_text("previous report\n")
+    return tmp_path
+
+
+def _folder_state(folder):
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        st = os.lstat(p)
+        digest = hashlib.sha256(p.read_bytes()).hexdigest() if stat.S_ISREG(st.st_mode) else None
+        out[str(p.relative_to(folder))] = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode), digest)
+    return out
+
+
+def _read_only(folder, name):
+    os.chmod(folder / name, 0o444)
+
+
+BATCH = [
+    ("save-as-missing-folder", ["--json", "r.json", "--save-as", "no/such/out.blend"], None,
+     "--save-as no/such/out.blend: the folder"),
+    ("json-is-directory", ["--json", "sub"], lambda f: (f / "sub").mkdir(), "--json sub is a directory"),
+    ("json-is-the-blend", ["--json", "scene.blend"], None, "--json scene.blend is the input file"),
+    ("json-is-the-backup", ["--json", "scene.blend1", "--save"], None,
+     "--json scene.blend1 is the file the save writes"),
+    ("json-is-the-save-as", ["--json", "copy.blend", "--save-as", "copy.blend"], None,
+     "--json copy.blend is the file the save writes"),
+    ("json-read-only", ["--json", "old.json"], lambda f: _read_only(f, "old.json"),
+     "--json old.json is read-only: refusing to replace it"),
+    ("json-dev-full", ["--json", "/dev/full"], None, "--json /dev/full is a device"),
+    ("json-fifo", ["--json", "pipe.json"], lambda f: os.mkfifo(f / "pipe.json"), "--json pipe.json is a FIFO"),
+    ("save-read-only-blend", ["--save"], lambda f: _read_only(f, "scene.blend"),
+     "is read-only: refusing to replace it"),
+    ("save-as-directory", ["--save-as", "sub"], lambda f: (f / "sub").mkdir(), "--save-as sub is a directory"),
+    ("import-step-0", ["--import-step", "0"], None, "--import-step must be a whole number of frames >= 1, got 0"),
+    ("import-scale-inf", ["--import-scale", "inf"], None, "--import-scale must be a finite multiplier"),
+    ("import-scale-negative", ["--import-scale", "-1"], None, "--import-scale must be a finite multiplier"),
+    ("analysis-fps-half", ["--analysis-fps", "0.5", "--json", "r.json", "--save"], None,
+     "Rig: analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
+    ("analysis-fps-inf", ["--analysis-fps", "inf", "--json", "r.json"], None,
+     "analysis_fps must be a finite number in frames per second, got inf"),
+    ("alpha-inf", ["--alpha", "inf", "--json", "r.json"], None, "alpha must be a finite number, got inf"),
+    ("theta-nan", ["--theta", "nan", "--json", "r.json"], None, "theta must be a finite number, got nan"),
+    ("dry-run-and-save", ["--dry-run", "--save"], None, "--save and --dry-run exclude each other"),
+]
+
+
+@pytest.mark.parametrize("args, setup, message", [c[1:] for c in BATCH], ids=[c[0] for c in BATCH])
+def test_batch_bad_input_exit_2_one_line_nothing_written(ext, blend_folder, monkeypatch, args, setup, message):
+    monkeypatch.chdir(blend_folder)
+    if setup is not None:
+        setup(blend_folder)
+    before = _folder_state(blend_folder)
+    out, err = io.StringIO(), io.StringIO()
+    status = ext.operators.batch.run_batch(["scene.blend", *args], out=out, err=err)
+    lines = err.getvalue().strip().splitlines()
+    assert status == 2 and len(lines) == 1, err.getvalue()
+    assert lines[0].startswith("bs_segment: error: ") and message in lines[0], lines[0]
+    assert _folder_state(blend_folder) == before
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+
+
+def test_batch_writes_the_report_only_once_the_blend_is_saved(ext, blend_folder, monkeypatch):
+    """A save that fails after the run leaves no report: the two outputs are written or neither."""
+    monkeypatch.chdir(blend_folder)
+    def failing_save(*_a, **_k):
+        raise RuntimeError("Error: cannot open file for writing")
+    monkeypatch.setattr(ext.operators.batch, "_save", failing_save)
+    before = _folder_state(blend_folder)
+    err = io.StringIO()
+    status = ext.operators.batch.run_batch(["scene.blend", "--json", "r.json", "--save", "-q"], out=io.StringIO(), err=err)
+    assert status == 2
+    assert err.getvalue() == "bs_segment: error: cannot save the .blend file: Error: cannot open file for writing\n"
+    assert _folder_state(blend_folder) == before

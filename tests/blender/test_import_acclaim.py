@@ -482,6 +482,11 @@ def _broken(tmp_path, small, how):
         end = asf_text.index("  begin\n     id 9")
         asf_text = asf_text[:start] + asf_text[end:]
         asf_text = asf_text.replace("    spine clav\n", "    spine clav\n    clav hand\n")
+    elif how in ("nan value", "inf value"):             # a capture gap written as nan / inf
+        i = text.index("6") + 2
+        tokens = text[i].split()
+        tokens[1] = "nan" if how == "nan value" else "-inf"
+        text[i] = " ".join(tokens)
     elif how == "asf garbage":
         asf_text = "this is not\nan ASF file\n"
     bad_asf = tmp_path / f"bad_{how.replace(' ', '_')}.asf"
@@ -500,6 +505,8 @@ BAD = {
     "not a number": r"bad_not_a_number\.amc:\d+: bone 'root': '1\.2\.3' is not a number",
     "skeleton mismatch": r"bad_skeleton_mismatch\.amc:\d+: unknown bone 'arm'",
     "asf garbage": r"bad_asf_garbage\.asf: no :bonedata section",
+    "nan value": r"bad_nan_value\.amc:\d+: bone '\w+': 'nan' is not a finite number",
+    "inf value": r"bad_inf_value\.amc:\d+: bone '\w+': '-inf' is not a finite number",
 }
 
 

@@ -1,0 +1,316 @@
+"""The bad-input catalogue of the command line: every hostile input tried against it, each
+with its exact outcome.
+
+Each case builds its files in an empty folder, runs ``python -m bs_segment`` (in this
+process: an exception would fail the test, so no traceback can pass), and asserts exit 2,
+exactly one ``error:`` line on stderr saying what is wrong, nothing on stdout, and every
+file of the folder (and every input) bit-identical, with no temporary file left. The cases
+are grouped by the item of issue 12 they pin, then the cases that were already handled.
+The right answers (a symlink written through, modes, a broken pipe) follow the table.
+"""
+
+import hashlib
+import os
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from bs_segment import cli
+from bs_segment.io import _text
+from test_readers import ASF, BVH, amc_text
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _take(folder):
+    """A short 2-behaviour take as CSV features (180 frames), and its values."""
+    import bs_segment as bs
+    from bs_segment.features import pose_features
+    motion, _truth = bs.make_synthetic_take(seed=3, sequence=[0, 1], fps=30.0, clip_seconds=(3.0, 3.0))
+    X, _ = pose_features(motion, rotation="euler")
+    np.savetxt(folder / "take.csv", X, delimiter=",")
+    return X
+
+
+def _acclaim(folder, amc=None):
+    (folder / "t.asf").write_text(ASF)
+    (folder / "t_01.amc").write_text(amc if amc is not None else amc_text())
+
+
+def _write(name, data):
+    def make(folder):
+        p = folder / name
+        p.write_bytes(data) if isinstance(data, bytes) else p.write_text(data)
+    return make
+
+
+def _npy(name, array):
+    return lambda folder: np.save(folder / name, array)
+
+
+def _symlink(name, target):
+    return lambda folder: os.symlink(target if target.startswith("/") else folder / target, folder / name)
+
+
+def _fifo(name):
+    return lambda folder: os.mkfifo(folder / name)
+
+
+def _read_only(name, text="old report\n"):
+    def make(folder):
+        (folder / name).write_text(text)
+        os.chmod(folder / name, 0o444)
+    return make
+
+
+def _scaled_csv(factor):
+    def make(folder):
+        X = _take(folder)
+        np.savetxt(folder / "take.csv", X * factor, delimiter=",")
+    return make
+
+
+def _long_line(folder):
+    (folder / "long.csv").write_text("1," * (_text.MAX_LINE_CHARS // 2 + 10) + "1\n")
+
+
+def _both(*makers):
+    def make(folder):
+        for m in makers:
+            m(folder)
+    return make
+
+
+# (id, setup(folder), argv, message): argv entries are relative to the folder
+CASES = [
+    # 4. outputs: never over an input, a device, a FIFO, a directory, a read-only file
+    ("json-is-dev-full", _take, ["segment", "take.csv", "--fps", "30", "--json", "/dev/full"],
+     "--json /dev/full is a device, not a regular file: refusing to write there"),
+    ("json-is-fifo", _both(_take, _fifo("out.json")), ["segment", "take.csv", "--fps", "30", "--json", "out.json"],
+     "--json out.json is a FIFO, not a regular file: refusing to write there"),
+    ("json-is-input", _take, ["segment", "take.csv", "--fps", "30", "--json", "take.csv"],
+     "--json take.csv is the input file take.csv: refusing to write over it"),
+    ("json-symlink-to-input", _both(_take, _symlink("out.json", "take.csv")),
+     ["segment", "take.csv", "--fps", "30", "--json", "out.json"], "is the input file take.csv: refusing"),
+    ("json-hard-link-to-input", _both(_take, lambda f: os.link(f / "take.csv", f / "out.json")),
+     ["segment", "take.csv", "--fps", "30", "--json", "out.json"], "is the input file take.csv: refusing"),
+    ("svg-is-the-asf", _acclaim, ["segment", "t_01.amc", "--svg", "t.asf"],
+     "--svg t.asf is the input file"),
+    ("json-is-ground-truth", _both(_take, _write("gt.txt", "86 01\nwalk 50 60 70\nend 179 179 179\n")),
+     ["segment", "take.csv", "--fps", "30", "--ground-truth", "gt.txt", "--json", "gt.txt"],
+     "--json gt.txt is the input file gt.txt"),
+    ("json-is-directory", _both(_take, lambda f: (f / "out").mkdir()),
+     ["segment", "take.csv", "--fps", "30", "--json", "out"], "--json out is a directory: give a file name"),
+    ("json-read-only", _both(_take, _read_only("out.json")),
+     ["segment", "take.csv", "--fps", "30", "--json", "out.json"], "--json out.json is read-only: refusing to replace it"),
+    ("json-missing-folder", _take, ["segment", "take.csv", "--fps", "30", "--json", "no/such/out.json"],
+     "the folder"),
+    ("json-and-svg-one-file", _take, ["segment", "take.csv", "--fps", "30", "--json", "o.txt", "--svg", "o.txt"],
+     "--svg and --json name the same file o.txt"),
+    ("demo-svg-is-directory", lambda f: (f / "pic").mkdir(), ["demo", "--svg", "pic"],
+     "--svg pic is a directory: give a file name"),
+    # 5. --fps: finite, 1-10000 frames per second
+    *[(f"fps-{v}", _take, ["segment", "take.csv", "--fps", v],
+       f"argument --fps: must be a frame rate from 1 to 10000 frames per second, got {v}")
+      for v in ("0", "nan", "inf", "-120", "1e-9", "1e9")],
+    ("fps-text", _take, ["segment", "take.csv", "--fps", "fast"], "argument --fps: must be a frame rate"),
+    ("evaluate-fps-0", _take, ["evaluate", "take.csv", "--fps", "0", "--ground-truth", "take.csv"],
+     "argument --fps: must be a frame rate from 1 to 10000 frames per second, got 0"),
+    # 7. bounded reads
+    ("csv-is-dev-zero", _symlink("z.csv", "/dev/zero"), ["segment", "z.csv", "--fps", "30"],
+     "z.csv: binary data, not a text motion file"),
+    ("csv-one-long-line", _long_line, ["segment", "long.csv", "--fps", "30"],
+     f"long.csv:1: a line of {2 * (_text.MAX_LINE_CHARS // 2 + 10) + 1} characters, longer than the"),
+    ("bvh-is-binary", _write("a.bvh", b"HIERARCHY\x00\x01" * 100), ["segment", "a.bvh"], "binary data"),
+    # 8. tracebacks left
+    ("npy-empty-file", _write("e.npy", b""), ["segment", "e.npy", "--fps", "30"],
+     "e.npy: not a readable .npy array (EOF: reading magic string"),
+    ("npy-no-channels", _npy("e.npy", np.zeros((50, 0))), ["segment", "e.npy", "--fps", "30"],
+     "expected a 2-D array of at least one frame and one channel (frames x channels), got shape (50, 0)"),
+    ("npy-no-frames", _npy("e.npy", np.zeros((0, 3))), ["segment", "e.npy", "--fps", "30"], "got shape (0, 3)"),
+    ("npy-1-d", _npy("e.npy", np.zeros(30)), ["segment", "e.npy", "--fps", "30"], "got shape (30,)"),
+    ("npy-text-dtype", _npy("e.npy", np.array([["a", "b"]] * 40)), ["segment", "e.npy", "--fps", "30"],
+     "expected numbers, got dtype <U1"),
+    ("npy-garbage", _write("e.npy", b"not an array at all"), ["segment", "e.npy", "--fps", "30"],
+     "not a readable .npy array"),
+    ("min-cluster-seconds-inf", _take, ["segment", "take.csv", "--fps", "30", "--min-cluster-seconds", "inf"],
+     "min_cluster_seconds must be a finite number in seconds, got inf"),
+    ("min-segment-seconds-inf", _take, ["segment", "take.csv", "--fps", "30", "--min-segment-seconds", "inf"],
+     "min_segment_seconds must be a finite number in seconds, got inf"),
+    ("min-segment-seconds-negative", _take, ["segment", "take.csv", "--fps", "30", "--min-segment-seconds", "-1"],
+     "min_segment_seconds must be >= 0.0 seconds, got -1.0 seconds"),
+    ("turn-rate-nan", _take, ["segment", "take.csv", "--fps", "30", "--turn-rate", "nan"],
+     "turn_rate must be a finite number in degrees per second, got nan"),
+    ("demo-seed-negative", None, ["demo", "--seed", "-1"],
+     "argument --seed: must be a whole number from 0 to 4294967295, got -1"),
+    ("demo-seed-too-big", None, ["demo", "--seed", str(2 ** 32)], "argument --seed: must be a whole number"),
+    # 9. quiet wrong answers
+    ("csv-values-x1e300", _scaled_csv(1e300), ["segment", "take.csv", "--fps", "30"],
+     "too large to compare (at most 1e+100): rescale the data"),
+    ("npy-values-x1e300", _npy("big.npy", np.outer(np.arange(100.0), [1e300, 2e300])),
+     ["segment", "big.npy", "--fps", "30"], "too large to compare"),
+    ("alpha-inf", _take, ["segment", "take.csv", "--fps", "30", "--alpha", "inf"],
+     "alpha must be a finite number, got inf"),
+    ("alpha-1e300", _take, ["segment", "take.csv", "--fps", "30", "--alpha", "1e300"],
+     "alpha must be <= 1000000.0, got 1e+300"),
+    ("beta-inf", _take, ["segment", "take.csv", "--fps", "30", "--beta", "inf"], "beta must be a finite number"),
+    ("bvh-frames-negative", _write("a.bvh", BVH.replace("Frames: 2", "Frames: -5")), ["segment", "a.bvh"],
+     "Frames: must be a count of at least 1, got -5"),
+    ("bvh-frames-zero", _write("a.bvh", BVH.replace("Frames: 2", "Frames: 0")), ["segment", "a.bvh"],
+     "Frames: must be a count of at least 1, got 0"),
+    ("bvh-frame-time-tiny", _write("a.bvh", BVH.replace("Frame Time: 0.0333333", "Frame Time: 1e-12")),
+     ["segment", "a.bvh"], "frames per second"),
+    ("bvh-row-nan", _write("a.bvh", BVH.replace("11 21 31", "11 nan 31")), ["segment", "a.bvh"],
+     "frame row holds a NaN or infinite value"),
+    ("amc-nan", lambda f: _acclaim(f, amc_text().replace("hip 2 4 6", "hip 2 nan 6")),
+     ["segment", "t_01.amc"], "t_01.amc:10: bone 'hip': 'nan' is not a finite number"),
+    ("amc-inf", lambda f: _acclaim(f, amc_text().replace("knee 20", "knee -inf")),
+     ["segment", "t_01.amc"], "t_01.amc:11: bone 'knee': '-inf' is not a finite number"),
+    ("asf-nan-length", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length nan"))),
+     ["segment", "t_01.amc"], "expected finite numbers, got 'nan'"),
+    ("amc-fps-0", _acclaim, ["segment", "t_01.amc", "--fps", "0"], "argument --fps: must be a frame rate"),
+    ("analysis-fps-half", _take, ["segment", "take.csv", "--fps", "30", "--analysis-fps", "0.5"],
+     "analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
+    # already handled before issue 12
+    ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
+    ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],
+     "unsupported file type '.txt'"),
+    ("csv-without-fps", _take, ["segment", "take.csv"], "array files carry no frame rate"),
+    ("csv-text-cell", _write("bad.csv", "1,2\n3,x\n"), ["segment", "bad.csv", "--fps", "30"], "bad.csv:2: 'x' is not a number"),
+    ("csv-ragged", _write("bad.csv", "1,2\n3\n"), ["segment", "bad.csv", "--fps", "30"], "row has 1 values, expected 2"),
+    ("csv-nan", _write("bad.csv", "1,2\nnan,3\n"), ["segment", "bad.csv", "--fps", "30"],
+     "row 2 holds a missing or infinite value"),
+    ("csv-empty", _write("e.csv", ""), ["segment", "e.csv", "--fps", "30"], "e.csv: empty file"),
+    ("input-is-directory", lambda f: (f / "d.csv").mkdir(), ["segment", "d.csv", "--fps", "30"],
+     "d.csv: is a directory, not a file"),
+    ("bvh-truncated", _write("a.bvh", BVH.replace("Frames: 2", "Frames: 3")), ["segment", "a.bvh"],
+     "truncated: Frames: says 3, file has 2"),
+    ("amc-text-value", lambda f: _acclaim(f, amc_text().replace("hip 2 4 6", "hip 2 x 6")),
+     ["segment", "t_01.amc"], "'x' is not a number"),
+    ("theta-out-of-range", _take, ["segment", "take.csv", "--fps", "30", "--theta", "3"], "theta must be < 1.0"),
+    ("unknown-preset", _take, ["segment", "take.csv", "--fps", "30", "--preset", "fast"], "invalid choice"),
+    ("unknown-command", None, ["frobnicate"], "invalid choice"),
+    ("no-command", None, [], "choose a command"),
+    ("too-few-frames", _write("s.csv", "1,2\n2,3\n3,4\n"), ["segment", "s.csv", "--fps", "30"], "too few frames"),
+    ("constant-pose", _write("c.csv", "1,2\n" * 400), ["segment", "c.csv", "--fps", "30"], "the pose never changes"),
+    ("ground-truth-missing-trial", _both(_take, _write("gt.txt", "86 01\nwalk 50 60 70\nend 179 179 179\n")),
+     ["evaluate", "take.csv", "--fps", "30", "--ground-truth", "gt.txt", "--trial", "99 99"], "no trial '99 99'"),
+]
+
+
+def _state(folder):
+    """Every entry of the folder: kind, mode and (for regular files) a digest of the bytes."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        st = os.lstat(p)
+        if stat.S_ISLNK(st.st_mode):
+            out[p.name] = ("link", os.readlink(p))
+        elif stat.S_ISREG(st.st_mode):
+            out[p.name] = ("file", stat.S_IMODE(st.st_mode), hashlib.sha256(p.read_bytes()).hexdigest())
+        else:
+            out[p.name] = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode))
+    return out
+
+
+def _dev_full():
+    return stat.S_ISCHR(os.stat("/dev/full").st_mode)
+
+
+@pytest.mark.parametrize("setup, argv, message", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
+def test_bad_input_exits_2_with_one_line_and_changes_nothing(tmp_path, monkeypatch, capsys, setup, argv, message):
+    monkeypatch.chdir(tmp_path)
+    if setup is not None:
+        setup(tmp_path)
+    before = _state(tmp_path)
+    status = cli.main(argv)
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), err
+    assert message in lines[0]
+    assert _state(tmp_path) == before
+    assert _dev_full()                          # /dev/full is still a device
+
+
+def test_size_limit_is_a_clear_error(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    monkeypatch.setattr(_text, "MAX_TEXT_BYTES", 10_000)
+    assert cli.main(["segment", "take.csv", "--fps", "30"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: take.csv: {os.path.getsize('take.csv') / 2 ** 20:g} MiB is larger than the "
+                   "0.00953674 MiB limit for text motion files"]
+
+
+def test_unbounded_fifo_input_stops_at_the_limit(tmp_path, monkeypatch, capsys):
+    """A FIFO has no size: the reader stops at the limit instead of growing."""
+    import threading
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(_text, "MAX_TEXT_BYTES", 1 << 16)
+    os.mkfifo("endless.csv")
+
+    def feed():
+        try:
+            with open("endless.csv", "w") as fh:
+                while True:
+                    fh.write("1,2,3\n" * 1000)
+        except (BrokenPipeError, OSError):
+            pass
+    threading.Thread(target=feed, daemon=True).start()
+    assert cli.main(["segment", "endless.csv", "--fps", "30"]) == 2
+    assert capsys.readouterr().err == "error: endless.csv: larger than the 0.0625 MiB limit for text motion files\n"
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root may write into a read-only folder")
+def test_unwritable_folder_is_refused_before_the_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    (tmp_path / "ro").mkdir()
+    os.chmod(tmp_path / "ro", 0o555)
+    assert cli.main(["segment", "take.csv", "--fps", "30", "--json", "ro/out.json"]) == 2
+    assert "cannot create files in" in capsys.readouterr().err
+
+
+# -- the right answers -------------------------------------------------------------------------------
+
+def test_symlink_to_another_file_is_written_through_and_kept(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    (tmp_path / "reports").mkdir()
+    (tmp_path / "reports" / "r.json").write_text("old")
+    os.symlink("reports/r.json", "latest.json")
+    assert cli.main(["segment", "take.csv", "--fps", "30", "--json", "latest.json", "--quiet"]) == 0
+    assert os.readlink("latest.json") == "reports/r.json"
+    assert '"schema": "bs_segment.report/1"' in (tmp_path / "reports" / "r.json").read_text()
+    assert sorted(os.listdir("reports")) == ["r.json"]              # no temporary file left
+
+
+def test_new_file_follows_the_umask_and_a_replaced_file_keeps_its_mode(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    old = os.umask(0o027)
+    try:
+        assert cli.main(["segment", "take.csv", "--fps", "30", "--json", "new.json", "--quiet"]) == 0
+        (tmp_path / "kept.json").write_text("old")
+        os.chmod("kept.json", 0o604)
+        assert cli.main(["segment", "take.csv", "--fps", "30", "--json", "kept.json", "--quiet"]) == 0
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(os.stat("new.json").st_mode) == 0o640
+    assert stat.S_IMODE(os.stat("kept.json").st_mode) == 0o604
+    assert '"schema": "bs_segment.report/1"' in (tmp_path / "kept.json").read_text()
+
+
+def test_broken_pipe_is_quiet(tmp_path):
+    _take(tmp_path)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "bs_segment", "segment", str(tmp_path / "take.csv"), "--fps", "30",
+                             "--json", "-", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    proc.stdout.close()                                            # the reader goes away (| head)
+    err = proc.stderr.read()
+    assert proc.wait() == 141
+    assert err == b""
