@@ -152,8 +152,7 @@ def load_summary(action):
 
 
 def _scene_of_record(action):
-    import bpy
-    return next((sc for sc in bpy.data.scenes if ownership.own_timeline_markers(sc, action)), None)
+    return ownership.recorded_timeline_markers(action)[0]
 
 
 def load_record(obj):
@@ -169,12 +168,11 @@ def load_record(obj):
         return None
     if not rec:
         return None
-    scene = _scene_of_record(action)
+    scene, timeline = ownership.recorded_timeline_markers(action)
     return {
         "scene": scene.name if scene is not None else None,
         "action": action.name,
-        "timeline_markers": [[m.name, int(m.frame)] for m in ownership.own_timeline_markers(scene, action)]
-        if scene is not None else [],
+        "timeline_markers": [[n, int(f)] for n, f in timeline],
         "pose_markers": [[n, int(f)] for n, f in rec["pose_markers"]],
         "tracks": [t.name for t in ownership.own_tracks(obj, action)],
     }
@@ -335,6 +333,8 @@ def sync_clip_list(obj, summary, *, active=None):
     if clips is None:
         return
     active = obj.bs_segment_clip_index if active is None else active
+    if not compat.is_editable(obj) or getattr(obj, "override_library", None) is not None:
+        return                  # an override keeps no new list items; the panel then says so
     clips.clear()
     fps = float(summary.get("fps") or 1.0)
     for s in summary.get("segments", []) if summary else []:

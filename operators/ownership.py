@@ -37,7 +37,7 @@ VERSION = 2
 _ROUND = 3                                   # frames compared to 1/1000 of a frame
 
 __all__ = ["Removal", "RecordError", "read_action_record", "own_tracks", "own_pose_markers",
-           "own_timeline_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
+           "own_timeline_markers", "recorded_timeline_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
 
 
 class RecordError(Exception):
@@ -274,6 +274,26 @@ def own_timeline_markers(scene, action):
     except RecordError:
         return []
     return _take(scene.timeline_markers, per_action.get(rec["id"], []))[0] if rec else []
+
+
+def recorded_timeline_markers(action):
+    """``(scene, [[name, frame], ...])``: where the action's timeline markers were written and
+    what was recorded (also those moved since); ``(None, [])`` when none are recorded."""
+    import bpy
+    try:
+        rec = read_action_record(action)
+    except RecordError:
+        return None, []
+    if not rec:
+        return None, []
+    for scene in bpy.data.scenes:
+        try:
+            pairs = _read_scene_record(scene).get(rec["id"])
+        except RecordError:
+            continue
+        if pairs:
+            return scene, pairs
+    return None, []
 
 
 def rigs_sharing(action, obj=None):

@@ -199,6 +199,10 @@ def test_clear_in_nla_tweak_mode_is_refused_like_segment(fresh):
     obj, _action = su.build_rig(bpy, su.take(seed=2)[0])
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
     track = obj.animation_data.nla_tracks[0]
+    for t in obj.animation_data.nla_tracks:
+        t.select = False
+    track = obj.animation_data.nla_tracks.new()            # tweaking a strip of the user's
+    track.strips.new("user", 1, obj.animation_data.action)
     track.select = track.strips[0].select = True
     obj.animation_data.use_tweak_mode = True
     before = su.snapshot(bpy)

@@ -180,20 +180,6 @@ def test_library_override_rig_keeps_its_record_through_save(fresh, motion, tmp_p
     assert su.snapshot(bpy) == before
 
 
-def test_clear_in_nla_tweak_mode_is_refused(fresh, motion):
-    bpy = fresh
-    obj, action = su.build_rig(bpy, motion)
-    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
-    track = obj.animation_data.nla_tracks["Behaviour 1"]
-    track.select = track.strips[0].select = True
-    obj.animation_data.use_tweak_mode = True
-    assert obj.animation_data.use_tweak_mode
-    before = su.snapshot(bpy)
-    with pytest.raises(RuntimeError, match="Exit NLA tweak mode first"):
-        bpy.ops.bsseg.clear_segmentation()
-    assert su.snapshot(bpy) == before
-
-
 def test_rename_helper_keeps_the_record(fresh, ext, motion):
     bpy = fresh
     own = ext.operators.ownership
@@ -206,7 +192,9 @@ def test_rename_helper_keeps_the_record(fresh, ext, motion):
     own.rename(obj, su.own_markers(scene.timeline_markers)[0], "Walk starts", scene=scene)
     own.rename(obj, su.own_markers(action.pose_markers)[0], "Walk pose", action=action)
     assert len(own.own_tracks(obj)) == 3
-    assert len(own.own_timeline_markers(scene, action)) == len(su.own_markers(scene.timeline_markers)) + 1
+    assert "Walk starts" in [m.name for m in own.own_timeline_markers(scene, action)]
+    assert "Walk pose" in [m.name for m in own.own_pose_markers(action)]
+    assert len(own.own_timeline_markers(scene, action)) == len(own.own_pose_markers(action)) == 3
     removal = _clear(ext, bpy, obj)
     assert removal.left == [] and removal.tracks == 3
     assert su.snapshot(bpy) == before
