@@ -157,9 +157,20 @@ def fcurve_digest(action, slot=None):
 def _props(id_data, only=""):
     """Custom properties as text (the report's run times vary: its presence only; a record's
     random action id: its place only)."""
+    def plain(v):
+        if hasattr(v, "to_dict"):
+            return v.to_dict()
+        if hasattr(v, "to_list"):
+            return v.to_list()
+        if isinstance(v, (str, int, float)):
+            return v
+        try:
+            return [plain(x) for x in v]          # a collection property's items (4.x)
+        except TypeError:
+            return v
+
     def text(v):
-        v = str(v.to_dict() if hasattr(v, "to_dict") else v.to_list() if hasattr(v, "to_list") else v)
-        return re.sub(r"\b[0-9a-f]{32}\b", "<id>", v)
+        return re.sub(r"\b[0-9a-f]{32}\b", "<id>", str(plain(v)))
     return {k: ("<report>" if k == "bs_segment_report" else text(id_data[k]))
             for k in id_data.keys() if k.startswith(only)}
 
