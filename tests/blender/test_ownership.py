@@ -198,3 +198,26 @@ def test_rename_helper_keeps_the_record(fresh, ext, motion):
     removal = _clear(ext, bpy, obj)
     assert removal.left == [] and removal.tracks == 3
     assert su.snapshot(bpy) == before
+
+
+def test_an_earlier_versions_record_on_the_object_is_cleared_by_its_names_and_strips(fresh, ext, motion):
+    """Files segmented before the records moved to the action: the object's record names the
+    markers (name, frame) and tracks; a track goes only when every strip is one of ours."""
+    bpy = fresh
+    obj, action = su.build_rig(bpy, motion)
+    scene = bpy.context.scene
+    user = _user_track(obj, "Behavior A", action)                  # the user's, with our old name
+    before = su.snapshot(bpy)
+    scene.timeline_markers.new("BS A", frame=1)
+    scene.timeline_markers.new("BS B [AC]", frame=200)
+    action.pose_markers.new("BS B [AC]").frame = 200
+    ours = obj.animation_data.nla_tracks.new()
+    ours.name = "Behavior A"
+    ours.strips.new("BS A1", 1, action)
+    obj["bs_segment_output"] = json.dumps({
+        "scene": scene.name, "action": action.name, "timeline_markers": [["BS A", 1], ["BS B [AC]", 200]],
+        "pose_markers": [["BS B [AC]", 200]], "tracks": ["Behavior A"]})
+    removal = _clear(ext, bpy, obj)
+    assert (removal.markers, removal.pose_markers, removal.tracks) == (2, 1, 1)
+    assert list(obj.animation_data.nla_tracks) == [user]
+    assert su.snapshot(bpy) == before
