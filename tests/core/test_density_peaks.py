@@ -131,3 +131,108 @@ def test_keyed_loop_motion_segments():
                  np.cos(2 * np.pi * t[:, None] / 40 + np.arange(6)) * 30 + 40)
     r = bs.segment(X, fps=30.0)
     assert r.d_c > 0 and r.cuts == [600]
+
+
+# --------------------------------------------------------------------------- the pruned passes
+# DensityPeaks.fit skips blocks of leaves whose lower bound is beyond what a step needs
+# (kernel reach for rho, a growing radius for delta) and computes d_c from the sampled pairs
+# near the quantile only. These tests hold it to the definition (float64, whole matrix).
+
+def exact_peaks(X, v, alpha, beta, d_c):
+    """rho, parent and delta of the definition, float64, n x n (small n only)."""
+    Xc = X - X.mean(axis=0)
+    sq = np.einsum("ij,ij->i", Xc, Xc)
+    D = np.sqrt(np.maximum(sq[:, None] + sq[None, :] - 2.0 * Xc @ Xc.T, 0.0)) * alpha
+    if beta:
+        D += beta * np.abs(v[:, None] - v[None, :])
+    np.fill_diagonal(D, 0.0)
+    rho = np.exp(-((D / d_c) ** 2)).sum(axis=1) - 1.0
+    n = len(X)
+    order = np.lexsort((np.arange(n), -rho))
+    rank = np.empty(n, dtype=np.int64)
+    rank[order] = np.arange(n)
+    top = D[order[0]].max()
+    D[rank[None, :] >= rank[:, None]] = np.inf
+    parent = np.argmin(D, axis=1)
+    delta = D[np.arange(n), parent]
+    parent[order[0]], delta[order[0]] = -1, top
+    return rho, parent, delta
+
+
+def generated_features(analysis_fps, seed=0):
+    import bs_segment as bs
+    from bs_segment.features import pose_features, speed
+    motion, _ = bs.make_synthetic_take(seed=seed)
+    step = int(round(motion.fps / analysis_fps))
+    X = pose_features(motion, rotation="expmap")[0][::step]
+    return X, speed(X)
+
+
+def assert_matches_definition(X, v, *, beta, **kw):
+    res = DensityPeaks(beta=beta, **kw).fit(X, v)
+    rho, parent, delta = exact_peaks(X, v, 1.0, beta, res.d_c)
+    # float32 distances: rho to 1e-4 of its largest value, a handful of near-ties in parent
+    np.testing.assert_allclose(res.rho, rho, rtol=0, atol=1e-4 * rho.max())
+    same = res.parent == parent
+    assert same.mean() > 0.995, f"{np.count_nonzero(~same)} of {len(X)} parents differ"
+    np.testing.assert_allclose(res.delta[same], delta[same], rtol=1e-9, atol=1e-9 * res.d_c)
+    # the labels the definition gives with the same centres and parents
+    from bs_segment.density_peaks import _assign
+    order = np.lexsort((np.arange(len(X)), -rho))
+    labels = _assign(order, parent, res.centers)
+    assert np.array_equal(labels, res.labels) or kw.get("min_cluster_size", 1) > 1
+    return res
+
+
+@pytest.mark.parametrize("beta", [0.0, 1.0])
+def test_pruned_passes_match_the_definition_on_a_generated_take(beta):
+    X, v = generated_features(60.0)  # about 3,000 points: the sampled d_c rule
+    assert len(X) > 2000
+    res = assert_matches_definition(X, v, beta=beta, neighbor_share=0.01, center_rule="delta", min_delta=1.0,
+                                    min_density=0.0)
+    assert res.centers.size >= 4  # the take's four behaviours (and maybe transitions)
+
+
+def test_pruned_passes_match_the_definition_on_cmu(cmu_dir):
+    import bs_segment as bs
+    from bs_segment.features import pose_features, speed
+    motion = bs.read_motion(cmu_dir / "86_01.amc")
+    X = pose_features(motion, rotation="expmap")[0][::2]  # 60 fps: 2,290 points
+    assert_matches_definition(X, speed(X), beta=0.0, neighbor_share=0.01, center_rule="delta", min_delta=1.0,
+                              min_density=0.0)
+
+
+@pytest.mark.parametrize("beta", [0.0, 1.0])
+@pytest.mark.parametrize("share", [0.01, 0.05])
+def test_sampled_cutoff_equals_the_rule_holding_every_pair(beta, share):
+    from bs_segment.density_peaks import _cutoff_full
+    X, v = generated_features(60.0, seed=3)
+    assert len(X) > 2000
+    fast = cutoff_distance(X, v, beta=beta, neighbor_share=share)
+    full = _cutoff_full(X, v, alpha=1.0, beta=beta, neighbor_share=share)
+    assert fast == pytest.approx(full, rel=1e-9)
+
+
+def test_repeated_frames_above_the_sample_size_keep_the_full_rule():
+    from bs_segment.density_peaks import _cutoff_full
+    rng = np.random.default_rng(1)
+    X = np.tile(rng.normal(0, 5, (12, 4)), (250, 1))  # 3,000 frames of one keyed 12-frame loop
+    v = np.zeros(len(X))
+    d_c = cutoff_distance(X, v, beta=0.0)
+    assert d_c > 0 and d_c == pytest.approx(_cutoff_full(X, v, alpha=1.0, beta=0.0, neighbor_share=0.01))
+
+
+def test_memory_grows_linearly_no_n_by_n_block():
+    import tracemalloc
+    rng = np.random.default_rng(2)
+    n = 12000
+    t = np.arange(n) / 120.0
+    X = np.column_stack([np.sin(t * f + p) for f, p in zip(rng.uniform(1, 5, 12), rng.uniform(0, 6, 12))])
+    X += 0.05 * rng.normal(size=X.shape)
+    tracemalloc.start()
+    DensityPeaks(beta=0.0).fit(X)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # one n x n float32 matrix would be 576 MB; what is held is one block of rows (256 x n
+    # float32, 12 MB), the sampled pairs near d_c and arrays of n rows
+    assert peak < 60e6, f"peak {peak / 1e6:.0f} MB"
