@@ -42,10 +42,11 @@ at most 256 x 65,536 float32 values (64 MB) at a time.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .blas_threads import single_blas_thread
 from .errors import MotionError, ParameterError
 
 __all__ = ["DensityPeaks", "DensityPeaksResult", "cutoff_distance", "nearest_distances", "select_centers"]
@@ -77,6 +78,9 @@ class DensityPeaksResult:
     parent: np.ndarray
     centers: np.ndarray
     d_c: float
+    #: distance pairs computed per step ("d_c" float64 on every axis, "density" and "delta"
+    #: float32 on the first "dims" axes): what the speed benchmark turns into flops
+    work: dict = field(default_factory=dict)
 
 
 class _Blocks:
@@ -192,6 +196,7 @@ class _Space:
         self.Y = Y[self.perm]
         del Y
         self.v = np.asarray(v, dtype=np.float64)[self.perm]
+        self.pairs = {"d_c": 0, "density": 0, "delta": 0}  # distance pairs computed, per step
         b = self.bounds[:-1]
         self.sizes = np.diff(self.bounds)
         self.vlo = np.minimum.reduceat(self.v, b)
@@ -365,6 +370,7 @@ def _cutoff_pruned(space, neighbor_share):
     k = int(np.floor(h))
     # a first guess of t: a few sampled rows against a stride of columns
     probe = space.distances64(rows[::10], np.arange(0, n, max(1, n // 5000)))
+    space.pairs["d_c"] += probe.size
     probe = probe[probe > 0]
     t = float(np.quantile(probe, min(0.5, 2.0 * neighbor_share))) if probe.size else 0.0
     t = max(t, 1e-300)
@@ -375,6 +381,7 @@ def _cutoff_pruned(space, neighbor_share):
             r = rows[group_of == g]
             cols = space.columns(np.flatnonzero(space.lower_bounds(g) <= t))
             d = space.distances64(r, cols)
+            space.pairs["d_c"] += d.size
             d[cols[None, :] == r[:, None]] = np.inf  # not a point with itself
             near = d[d <= t]
             kept.append(near)
@@ -412,6 +419,9 @@ def cutoff_distance(X, v, *, alpha=1.0, beta=1.0, neighbor_share=0.01, _space=No
         d_c = _cutoff_pruned(space, neighbor_share)
         if d_c is not None:
             return d_c
+    if _space is not None:
+        n = X.shape[0]
+        _space.pairs["d_c"] += n * n if n <= _EXACT_DC_POINTS else _EXACT_DC_POINTS * n
     return _cutoff_full(X, v, alpha=alpha, beta=beta, neighbor_share=neighbor_share)
 
 
@@ -567,6 +577,7 @@ class DensityPeaks:
             for run in space.chunks(near):
                 cols = space.columns(run)
                 k = space.block(left, cols, bufs)
+                space.pairs["density"] += k.size
                 if plain:
                     np.minimum(k, 0.0, out=k)
                 else:
@@ -611,6 +622,7 @@ class DensityPeaks:
                 for run in space.chunks(near):
                     cols = space.columns(run)
                     d = space.block(left, cols, bufs)
+                    space.pairs["delta"] += d.size
                     if not plain:
                         np.maximum(d, 0.0, out=d)
                         np.sqrt(d, out=d)
@@ -635,6 +647,10 @@ class DensityPeaks:
     def fit(self, X, v=None, *, progress=None):
         """Cluster the rows of ``X`` (with speeds ``v``); returns a DensityPeaksResult."""
         X, v = self._validate(X, v)
+        with single_blas_thread():  # many small products: see bs_segment/blas_threads.py
+            return self._fit(X, v, progress)
+
+    def _fit(self, X, v, progress):
         n = X.shape[0]
         space = _Space(X, v, self.alpha, self.beta)
         d_c = self.d_c if self.d_c is not None else cutoff_distance(
@@ -667,7 +683,7 @@ class DensityPeaks:
         if self.min_cluster_size > 1:
             centers, labels = _drop_small_clusters(order, parent, centers, labels, int(self.min_cluster_size))
         return DensityPeaksResult(labels=labels, rho=rho, delta=delta, gamma=gamma, parent=parent,
-                                  centers=centers, d_c=float(d_c))
+                                  centers=centers, d_c=float(d_c), work=dict(space.pairs, dims=space.dims))
 
 
 def _pair_distances(X, v, i, j, alpha, beta):

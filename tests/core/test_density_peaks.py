@@ -236,3 +236,21 @@ def test_memory_grows_linearly_no_n_by_n_block():
     # one n x n float32 matrix would be 576 MB; what is held is one block of rows (256 x n
     # float32, 12 MB), the sampled pairs near d_c and arrays of n rows
     assert peak < 60e6, f"peak {peak / 1e6:.0f} MB"
+
+
+def test_fit_runs_on_one_blas_thread_and_restores_the_count(monkeypatch):
+    from bs_segment import blas_threads
+    before = blas_threads.openblas_threads()
+    if before is None or before < 2:
+        pytest.skip(f"needs a multi-threaded OpenBLAS (threads: {before})")
+    seen = []
+    real = DensityPeaks._density
+
+    def spy(self, *a, **k):
+        seen.append(blas_threads.openblas_threads())
+        return real(self, *a, **k)
+
+    monkeypatch.setattr(DensityPeaks, "_density", spy)
+    X, v = blobs()
+    DensityPeaks().fit(X, v)
+    assert seen == [1] and blas_threads.openblas_threads() == before
