@@ -84,11 +84,12 @@ def _sample(fc, frames):
     kps = fc.keyframe_points
     plain = (len(kps) == n and not any(m.active and not m.mute for m in fc.modifiers))
     if plain:
-        co = np.empty(2 * n, dtype=np.float64)
+        # Blender stores key coordinates as float32: a float32 buffer is copied as it is (a
+        # float64 one is converted value by value, 3x slower); widening after gives the same values
+        co = np.empty(2 * n, dtype=np.float32)
         kps.foreach_get("co", co)
-        xs = co[0::2]
-        if np.array_equal(xs, frames.astype(np.float64)):
-            return co[1::2].copy()
+        if np.array_equal(co[0::2].astype(np.float64), frames.astype(np.float64)):
+            return co[1::2].astype(np.float64)
     evaluate = fc.evaluate
     return np.fromiter((evaluate(f) for f in frames.tolist()), dtype=np.float64, count=n)
 
