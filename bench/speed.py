@@ -1,23 +1,39 @@
 #!/usr/bin/env python3
-"""Speed benchmark: the blocked pipeline beside a full-matrix numpy implementation of the
-same maths, wall time and peak memory, one table, one run.
+"""Speed benchmark: the pipeline where users run it, beside a full-matrix numpy implementation
+of the same maths and beside the machine's own GEMM rate; wall time and peak memory, one
+table, one run.
 
 Run from the repository root::
 
-    python3 bench/speed.py                                   # 2k, 5k, 10k, 20k, 50k frames
+    python3 bench/speed.py                                   # 2k, 10k, 50k frames + the rows below
     python3 bench/speed.py --sizes 2000,10000 --naive-max 10000 --repeat 3
+    python3 bench/speed.py --sizes 10000 --cluster-sizes 432000 --binary-sizes 10000 --io-minutes 10
     python3 bench/speed.py --json out/speed.json
 
-What is timed (issue 2, section Performance):
+What is timed:
 
 * Data: one seeded synthetic capture (``bs_segment.synthetic.make_synthetic_take``: CMU
   layout, 56 joint angles, 120 fps, 4 behaviours cycling, clips of 8-12 s) long enough for
   the largest size; each size is its first ``n`` frames.
-* ``ours``: ``bs_segment.segment(motion, preset=P, analysis_fps=None)`` (``--preset``,
-  default ``paper``), so the clustering sees one analysis point per source frame
-  (n points = n frames). Two more rows per size: ``default``, what users get,
-  ``segment(motion, preset="default")`` (it analyses at most 120 fps: here every frame),
-  and ``default@30``, the same at ``analysis_fps=30`` (n/4 points), for hour-long takes.
+* Rows per size (``--sizes``): ``paper`` (``--preset``), ``segment(motion, preset=P,
+  analysis_fps=None)``: one analysis point per frame; ``default``, what users get,
+  ``segment(motion, preset="default")``; ``default@30``, the same at ``analysis_fps=30``.
+* ``default`` rows again inside the real Blender binary that ``tests/binary`` sets up
+  (``scripts/setup_blender_binary.sh``: Debian 13's Blender 4.3 in a chroot, its Python, its
+  numpy and its reference BLAS), for ``--binary-sizes``: the child runs as ``blender -b
+  --factory-startup --python bench/speed.py -- --child ...`` on a copy of ``bs_segment/``.
+  Its peak memory is the Blender process's (Blender itself included; the resident size just
+  before the call is in the JSON).
+* ``cluster@R`` rows (``--cluster-sizes``, ``--cluster-rates``, default 432,000 frames at
+  120/60/30/15 fps): the features and the density-peaks clustering alone, configured as the
+  default preset configures it at analysis rate ``R`` (hour-long takes; the string analysis
+  after the clustering is left out).
+* ``io`` row (``--io-minutes``, ``--io-bones``; pip ``bpy`` via ``--bpy-python``): an armature
+  with a 10-minute action (``--io-bones`` rotating bones keyed on every frame at 120 fps) is
+  built (not timed), then ``operators.pipeline.prepare`` (find the source and read the action:
+  ``operators/read_action.py``) and ``finish`` (summary, markers, NLA strips:
+  ``operators/output.py``) are timed; the core between them runs at ``analysis_fps=30``
+  (timed too, separately).
 * ``naive``: the same call with the density-peaks step replaced by ``NaiveDensityPeaks``
   below: the whole n x n distance matrix ``D = alpha*|p_i-p_j| + beta*|v_i-v_j|`` in
   float64, rho (Eq. 3, self excluded), delta and parent by density rank, the core's own
@@ -27,6 +43,13 @@ What is timed (issue 2, section Performance):
   maths. It runs only where the points are at most ``--naive-max`` and its three n x n
   float64 matrices (``24 n^2`` bytes) fit in ``--naive-gb`` (6 GB); elsewhere the row says
   why it was skipped.
+* The physical limit: every child measures its BLAS's GEMM rate first (float32 products of
+  the core's block shape, float64 for ``d_c``), and counts the distance pairs every
+  density-peaks fit of the call computed (``DensityPeaksResult.work``). ``gemm s`` is the
+  flops of those distance products (``2 (k + 2)`` per float32 pair, ``2 d`` per float64
+  pair) over the measured rates: the time of the products alone. ``n^2 s`` is the same for
+  every pair of points twice (rho and delta) and 2,000 x n float64 pairs for ``d_c``: the
+  products of the full-matrix version, at the same rates.
 * Every run is a fresh subprocess (``python3 bench/speed.py --child ...``): wall and CPU
   time (user + system, all threads) of the ``segment`` call, the best of ``--repeat``;
   peak memory is the child's ``VmHWM`` (peak resident set, whole process: interpreter,
@@ -36,9 +59,10 @@ What is timed (issue 2, section Performance):
   source-rate preset and for ``default`` at 30 fps; every table row where both ran also
   says whether their labels and cuts are identical.
 
-The machine is shared: the load average (1 min) is printed beside every row; with
-``--repeat`` the table keeps the best wall time and lists every one below it. CPU seconds
-count all threads, OpenBLAS workers spin-waiting between products included.
+The machine may be shared: the load average (1 min) is printed beside every row and the
+``uptime`` line at the start and the end; with ``--repeat`` the table keeps the best wall
+time and lists every one below it. CPU seconds count all threads, OpenBLAS workers
+spin-waiting between products included.
 """
 
 from __future__ import annotations
@@ -69,7 +93,7 @@ from bs_segment.density_peaks import (DensityPeaks, DensityPeaksResult, _assign,
 from bs_segment.synthetic import cmu_like_motion  # noqa: E402
 
 FPS = 120.0
-DEFAULT_SIZES = (2000, 5000, 10000, 20000, 50000)
+DEFAULT_SIZES = (2000, 10000, 50000)
 #: the core computes d_c exactly up to this many points (a 2,000-row sample above)
 EXACT_DC_POINTS = getattr(_dp, "_EXACT_DC_POINTS", 2000)
 
@@ -207,51 +231,249 @@ def code_sha1():
     return h.hexdigest()[:12]
 
 
+def gemm_rates(repeat=5):
+    """This process's BLAS: float32 GFLOP/s of the core's block shape (256 rows x 66 x 16,384
+    columns) and float64 GFLOP/s of a 64 x 86 x 8,192 product (the ``d_c`` rule's shape)."""
+    rng = np.random.default_rng(0)
+    out = {}
+    for name, (m, k, n, dt) in {"f32": (256, 66, 16384, np.float32), "f64": (64, 86, 8192, np.float64)}.items():
+        A = rng.random((m, k)).astype(dt)
+        B = rng.random((n, k)).astype(dt)
+        C = np.empty((m, n), dtype=dt)
+        np.matmul(A, B.T, out=C)
+        best = np.inf
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            np.matmul(A, B.T, out=C)
+            best = min(best, time.perf_counter() - t0)
+        out[name] = 2.0 * m * k * n / best / 1e9
+    return out
+
+
+class _Recorder:
+    """Wraps ``pipeline.DensityPeaks`` so that every fit of a call leaves its work counts."""
+
+    def __init__(self, cls):
+        self.cls, self.fits = cls, []
+        rec = self
+
+        class Recording(cls):
+            def fit(self, X, v=None, *, progress=None):
+                res = super().fit(X, v, progress=progress)
+                rec.fits.append({"n": int(np.shape(X)[0]), "d": int(np.shape(X)[1]), **getattr(res, "work", {})})
+                return res
+        self.Recording = Recording
+
+    def flops(self):
+        """(flops of float32 products, of float64 products, the same for the full matrix)."""
+        f32 = f64 = full32 = full64 = 0.0
+        for f in self.fits:
+            n, d = f["n"], f["d"]
+            k = f.get("dims", d)
+            f32 += 2.0 * (k + 2) * (f.get("density", 0) + f.get("delta", 0))
+            f64 += 2.0 * d * f.get("d_c", 0)
+            full32 += 2.0 * (d + 2) * 2.0 * n * n
+            full64 += 2.0 * d * (n * n / 2.0 if n <= EXACT_DC_POINTS else EXACT_DC_POINTS * n)
+        return f32, f64, full32, full64
+
+
+def _cluster_only(motion, preset, kw):
+    """Features and the density-peaks fit as ``pipeline._read_motion`` configures them."""
+    from bs_segment.features import analysis_step, pose_features, speed
+    from bs_segment.presets import resolve_params
+    import bs_segment.pipeline as pipeline
+    p = resolve_params(preset, **kw)
+    X, _ = pose_features(motion, rotation=p["rotation"], bones=p["bones"])
+    step = analysis_step(motion.fps, p["analysis_fps"])
+    t1 = time.perf_counter()
+    Xa = np.ascontiguousarray(X[::step])
+    del X
+    v = speed(Xa)
+    afps = motion.fps / step
+    share = max(p["neighbor_share"], min(0.25, p["min_neighbors"] / Xa.shape[0]))
+    dp = pipeline.DensityPeaks(alpha=p["alpha"], beta=p["beta"], neighbor_share=share, theta=p["theta"],
+                               max_centers=p["max_centers"], block=p["block"], center_rule=p["center_rule"],
+                               min_delta=p["min_delta"], min_density=p["min_density"],
+                               min_cluster_size=max(1, int(round(p["min_cluster_seconds"] * afps))))
+    res = dp.fit(Xa, v)
+    res.timing_s = {"clustering": time.perf_counter() - t1}
+    res.cuts = []
+    return res
+
+
 def run_child(spec):
     """Inside the fresh subprocess: one method on one take, measured."""
     import resource
+    import bs_segment.pipeline as pipeline
+    rates = gemm_rates()
     values = np.load(spec["values"], mmap_mode=None)[: spec["n"]]
     motion = take_motion(values)
     del values
     if spec["method"] == "naive":
-        import bs_segment.pipeline as pipeline
         pipeline.DensityPeaks = NaiveDensityPeaks
+    recorder = _Recorder(pipeline.DensityPeaks)
+    pipeline.DensityPeaks = recorder.Recording
     code = code_sha1()
     rss_before = _status_kb("VmRSS")
     best, walls = None, []
     for _ in range(spec["repeat"]):
+        recorder.fits.clear()
         c0, t0 = _cpu_s(), time.perf_counter()
-        res = bs.segment(motion, preset=spec["preset"], **spec["kw"])
+        if spec.get("cluster_only"):
+            res = _cluster_only(motion, spec["preset"], spec["kw"])
+        else:
+            res = bs.segment(motion, preset=spec["preset"], **spec["kw"])
         wall, cpu = time.perf_counter() - t0, _cpu_s() - c0
         walls.append(wall)
         if best is None or wall < best[0]:
-            best = (wall, cpu, dict(res.timing_s))
+            best = (wall, cpu, dict(res.timing_s), recorder.flops())
     hwm = _status_kb("VmHWM")
     if hwm is None:  # not Linux: ru_maxrss (kB on Linux, bytes on macOS)
         hwm = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         hwm = hwm // 1024 if sys.platform == "darwin" else hwm
     labels = np.asarray(res.labels, dtype=np.int64)
     np.save(spec["labels_out"], labels)
+    f32, f64, full32, full64 = best[3]
+    if spec["method"] == "naive":  # one float64 n x n product per fit
+        f32, f64 = 0.0, sum(2.0 * f["d"] * f["n"] * f["n"] for f in recorder.fits)
     return {
         "wall_s": best[0], "walls_s": walls, "cpu_s": best[1], "timing_s": best[2], "peak_mb": hwm / 1024.0,
         "rss_before_mb": (rss_before or 0) / 1024.0, "points": int(res.rho.size), "d_c": float(res.d_c),
         "n_clusters": int(res.centers.size), "cuts": [int(c) for c in res.cuts],
         "labels_sha1": hashlib.sha1(labels.tobytes()).hexdigest(), "code": code,
+        "gflops": rates, "gemm_s": f32 / (rates["f32"] * 1e9) + f64 / (rates["f64"] * 1e9),
+        "full_s": full32 / (rates["f32"] * 1e9) + full64 / (rates["f64"] * 1e9),
+        "fits": len(recorder.fits), "numpy": np.__version__, "python": platform.python_version(),
         "rho": res.rho.tolist() if spec.get("keep_arrays") else None,
         "delta": res.delta.tolist() if spec.get("keep_arrays") else None,
     }
 
 
-def spawn(spec):
-    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", json.dumps(spec)]
+def run_io_child(spec):
+    """Inside a pip-``bpy`` subprocess: build the armature (not timed), then time reading its
+    action, the core and writing the markers and strips."""
+    import bpy
+    pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
+    (pkg / "behavior_string").symlink_to(REPO)  # the extension as a package, as Blender imports it
+    sys.path.insert(0, str(pkg))
+    from behavior_string.operators import compat
+    from behavior_string.operators import pipeline as op
+    values = np.load(spec["values"])[: spec["n"]]
+    motion = take_motion(values)
+    euler = [j for j in motion.joints if j.kind == "euler"]
+    # the CMU layout has 29 rotating bones: more are copies of the limbs under new names
+    joints = [(j.name if k < len(euler) else f"{j.name}.{k // len(euler)}", j)
+              for k, j in ((k, euler[k % len(euler)]) for k in range(spec["bones"]))]
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = int(FPS), 1.0
+    arm = bpy.data.armatures.new("Rig")
+    obj = bpy.data.objects.new("Rig", arm)
+    scene.collection.objects.link(obj)
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode='EDIT')
+    root = None
+    for k, (name, j) in enumerate(joints):
+        eb = arm.edit_bones.new(name)
+        eb.head, eb.tail = (0.0, 0.1 * k, 0.0), (0.0, 0.1 * k, 0.5)
+        if root is None:
+            root = eb
+        else:
+            eb.parent = root
+    bpy.ops.object.mode_set(mode='OBJECT')
+    action, slot, fcurves = compat.new_action_for(obj.name, "Take")
+    obj.animation_data_create()
+    compat.assign_action(obj, action, slot)
+    n = motion.n_frames
+    frames = np.arange(1, n + 1, dtype=np.float64)
+    keys = 0
+    for name, j in joints:
+        obj.pose.bones[name].rotation_mode = 'XYZ'
+        for axis, col in zip(j.order, j.channels):
+            fc = compat.new_fcurve(fcurves, f'pose.bones["{name}"].rotation_euler', "XYZ".index(axis), name)
+            fc.keyframe_points.add(n)
+            fc.keyframe_points.foreach_set("co", np.column_stack([frames, np.radians(motion.values[:, col])]).ravel())
+            fc.keyframe_points.foreach_set("interpolation", np.ones(n, np.int32))
+            fc.update()
+            keys += n
+    times = {}
+    rss_before = _status_kb("VmRSS")
+    c0, t0 = _cpu_s(), time.perf_counter()
+    prepared = op.prepare(obj, scene, {"preset": "default", "analysis_fps": spec["analysis_fps"]})
+    t1 = time.perf_counter()
+    result, report = op.run_core(prepared)
+    t2 = time.perf_counter()
+    op.finish(obj, scene, prepared, result, report)
+    t3 = time.perf_counter()
+    times = {"read_s": t1 - t0, "core_s": t2 - t1, "write_s": t3 - t2}
+    return {
+        **times, "wall_s": (t1 - t0) + (t3 - t2), "cpu_s": _cpu_s() - c0, "peak_mb": (_status_kb("VmHWM") or 0) / 1024.0,
+        "rss_before_mb": (rss_before or 0) / 1024.0, "bones": len(joints), "fcurves": sum(len(j.channels) for _, j in joints),
+        "keys": keys, "frames": n, "cuts": len(result.cuts), "strips": len(result.segments),
+        "markers": len(scene.timeline_markers), "blender": bpy.app.version_string, "timing_s": {},
+    }
+
+
+MARK = "BSSPEED-JSON"
+BINARY_ROOT = Path(os.environ.get("BSSEG_BLENDER_ROOT", "/opt/bsseg-trixie"))
+
+
+def _parse(proc):
+    for line in reversed(proc.stdout.splitlines()):
+        if line.startswith(MARK + " "):
+            return json.loads(line[len(MARK) + 1:])
+    tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
+    return {"error": " | ".join(tail) or f"exit {proc.returncode}"}
+
+
+def spawn(spec, python=None):
+    """One child in this Python (or ``python``); its JSON line, with the load around it."""
+    cmd = [python or sys.executable, str(Path(__file__).resolve()), "--child", json.dumps(spec)]
     load = os.getloadavg()[0]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=str(REPO))
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-3:]
-        return {"error": " | ".join(tail) or f"exit {proc.returncode}", "load1": load}
-    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    out = _parse(proc)
     out["load1"] = max(load, os.getloadavg()[0])
     return out
+
+
+def binary_unavailable():
+    """Why the real binary cannot run here, or None (the root that tests/binary sets up)."""
+    if not (BINARY_ROOT / ".bsseg-ready").is_file():
+        return f"no {BINARY_ROOT}/.bsseg-ready (run scripts/setup_blender_binary.sh)"
+    if os.geteuid() != 0:
+        return "the Blender root needs root to chroot into"
+    return None
+
+
+def spawn_binary(spec):
+    """One child inside the real Blender binary (chroot, clean environment, factory settings) on
+    a copy of ``bs_segment/`` and this script; the take is copied in too."""
+    import shutil
+    import uuid
+    work = BINARY_ROOT / "tmp" / f"bs-speed-{uuid.uuid4().hex[:8]}"
+    inner = lambda p: "/" + str(Path(p).relative_to(BINARY_ROOT))  # noqa: E731
+    try:
+        shutil.copytree(REPO / "bs_segment", work / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
+        (work / "bench").mkdir()
+        shutil.copy2(Path(__file__).resolve(), work / "bench" / "speed.py")
+        (work / "home").mkdir()
+        np.save(work / "values.npy", np.load(spec["values"])[: spec["n"]])
+        inside = dict(spec, values=inner(work / "values.npy"), labels_out=inner(work / "labels.npy"))
+        env = {"PATH": "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin", "HOME": inner(work / "home"),
+               "LANG": "C.UTF-8", "TMPDIR": inner(work / "home"),
+               "BLENDER_USER_RESOURCES": inner(work / "home" / "resources")}
+        cmd = ["chroot", str(BINARY_ROOT), "/usr/bin/env", "-i", *[f"{k}={v}" for k, v in env.items()],
+               "sh", "-c", 'cd "$0" && exec blender "$@"', inner(work), "-b", "--factory-startup",
+               "--python-exit-code", "17", "--python", inner(work / "bench" / "speed.py"), "--",
+               "--child", json.dumps(inside)]
+        load = os.getloadavg()[0]
+        proc = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        out = _parse(proc)
+        out["load1"] = max(load, os.getloadavg()[0])
+        if (work / "labels.npy").is_file():
+            shutil.copy2(work / "labels.npy", spec["labels_out"])
+        return out
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
 
 
 # --------------------------------------------------------------------------- environment
@@ -294,6 +516,17 @@ def blas_info():
     return info
 
 
+def cpu_model():
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "?"
+
+
 def uptime_line():
     try:
         return subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
@@ -330,7 +563,13 @@ def compare(a, b, lab_a, lab_b):
     return f"DIFF: {frames} frames, cuts {'same' if cuts else 'differ'}"
 
 
+def _row_ratio(a, b):
+    return f"{b['wall_s'] / a['wall_s']:9.1f}x" if "wall_s" in a and "wall_s" in b else f"{'-':>10}"
+
+
 def main(argv=None):
+    if argv is None:  # inside Blender: the script's own arguments come after "--"
+        argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sizes", default=",".join(map(str, DEFAULT_SIZES)), help="frames per take, comma separated")
@@ -338,6 +577,16 @@ def main(argv=None):
     ap.add_argument("--naive-gb", type=float, default=6.0, help="skip the full-matrix one above 24 n^2 bytes = this")
     ap.add_argument("--preset", default="paper", help="preset of the source-rate rows (analysis_fps=None)")
     ap.add_argument("--no-default-rows", action="store_true", help="leave out the default preset's rows")
+    ap.add_argument("--binary-sizes", default="10000",
+                    help="sizes (of --sizes) whose default row also runs in the real Blender binary ('' for none)")
+    ap.add_argument("--binary-naive-max", type=int, default=10000,
+                    help="run the full-matrix one in the binary up to this many points")
+    ap.add_argument("--cluster-sizes", default="432000", help="frames of the clustering-only rows ('' for none)")
+    ap.add_argument("--cluster-rates", default="120,60,30,15", help="analysis rates of the clustering-only rows")
+    ap.add_argument("--io-minutes", type=float, default=10.0, help="minutes of the Blender read/write row (0: none)")
+    ap.add_argument("--io-bones", type=int, default=30, help="rotating bones of the Blender read/write row")
+    ap.add_argument("--bpy-python", default=str(REPO / ".venv-bpy50" / "bin" / "python"),
+                    help="a Python with pip bpy for the read/write row")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many runs per child (wall time)")
     ap.add_argument("--check-size", type=int, default=2000, help="frames of the labels/cuts check")
     ap.add_argument("--seed", type=int, default=0)
@@ -345,19 +594,28 @@ def main(argv=None):
     ap.add_argument("--child", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps(run_child(json.loads(args.child))))
+        spec = json.loads(args.child)
+        out = run_io_child(spec) if spec.get("io") else run_child(spec)
+        print(MARK + " " + json.dumps(out))
+        sys.stdout.flush()
         return 0
 
-    sizes = [int(s) for s in args.sizes.replace(" ", "").split(",") if s]
+    ints = lambda text: [int(float(x)) for x in text.replace(" ", "").split(",") if x]  # noqa: E731
+    sizes = ints(args.sizes)
+    binary_sizes = set(ints(args.binary_sizes))
+    cluster_sizes = ints(args.cluster_sizes)
+    cluster_rates = [float(x) for x in args.cluster_rates.split(",") if x.strip()]
+    io_frames = int(round(args.io_minutes * 60 * FPS))
     configs = row_configs(args.preset)
     if args.no_default_rows:
         configs.pop("default")
         configs.pop("default@30")
+    no_binary = binary_unavailable() if binary_sizes else "not asked (--binary-sizes '')"
     info = blas_info()
     print("Behavior String speed benchmark (bench/speed.py)")
     print(f"  date (UTC)   {time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime())}   host {platform.node()}, "
-          f"{os.cpu_count()} CPUs, {platform.machine()}")
-    print(f"  uptime       {uptime_line()}")
+          f"{os.cpu_count()} CPUs, {platform.machine()}, {cpu_model()}")
+    print(f"  uptime       {uptime_line()}   (the machine may be shared: see the load column)")
     print(f"  python       {platform.python_version()} ({sys.executable}), git {git_head()}")
     print(f"  numpy        {info['numpy']}, BLAS {info['blas']}; OpenBLAS core {info.get('openblas_core')}, "
           f"threads {info.get('openblas_threads')}")
@@ -365,25 +623,23 @@ def main(argv=None):
         print(f"  openblas     {info['openblas_config']}")
     print("  env          " + ", ".join(f"{k}={info[k] if info[k] is not None else '(unset)'}"
                                        for k in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")))
+    print(f"  binary       {'Blender in ' + str(BINARY_ROOT) + ' (chroot)' if not no_binary else 'skipped: ' + no_binary}")
     print(f"  data         make_synthetic_take(seed={args.seed}, 4 behaviours cycling, 8-12 s clips, 56 joint "
           f"angles, {FPS:g} fps), first n frames")
-    print(f"  rows         ours/naive '{args.preset}': segment(motion, preset={args.preset!r}, analysis_fps=None): "
-          f"n analysis points = n frames")
-    if "default@30" in configs:
-        print("               ours/naive 'default': segment(motion, preset='default') (every frame at 120 fps); "
-              "'default@30': the same at analysis_fps=30 "
-              "rate: n/4 points (what users get)")
+    print(f"  rows         '{args.preset}': segment(motion, preset={args.preset!r}, analysis_fps=None); 'default': "
+          "segment(motion, preset='default'); 'default@30': at analysis_fps=30; 'cluster@R': features + density "
+          "peaks alone at R fps; 'io': Blender read + write")
     print(f"  naive        full n x n float64 D; exact d_c up to {EXACT_DC_POINTS} points, the core's "
           f"cutoff_distance (2,000-row sample) above; runs up to --naive-max={args.naive_max} points "
           f"and 24 n^2 bytes <= {args.naive_gb:g} GB")
-    print(f"  measured     each run in a fresh subprocess; wall/CPU s of the segment() call "
-          f"(best of {args.repeat}); peak MB = the child's VmHWM (whole process)")
+    print(f"  measured     each run in a fresh subprocess; wall/CPU s of the call (best of {args.repeat}); "
+          "peak MB = the child's VmHWM (whole process)")
     sys.stdout.flush()
 
     results = []
     with tempfile.TemporaryDirectory(prefix="bs-speed-") as tmp:
         tmp = Path(tmp)
-        top = max(sizes + [args.check_size])
+        top = max(sizes + cluster_sizes + [args.check_size, io_frames])
         vals_path = tmp / "take.npy"
         np.save(vals_path, make_take_values(top, args.seed))
 
@@ -420,75 +676,112 @@ def main(argv=None):
         print(f"  check: {'PASS' if check_ok else 'FAIL'}")
         sys.stdout.flush()
 
+        def measure(n, kind, preset, kw, where, naive_max, cluster_only=False):
+            pts, afps = points_for(n, preset, kw)
+            row = {}
+            for method in ("ours", "naive"):
+                spec = {"values": str(vals_path), "n": n, "method": method, "preset": preset, "kw": kw,
+                        "repeat": args.repeat, "cluster_only": cluster_only,
+                        "labels_out": str(tmp / f"{n}-{kind}-{where}-{method}.npy")}
+                need_gb = 24.0 * pts * pts / 1e9
+                if method == "naive" and pts > naive_max:
+                    row[method] = {"skipped": f"> naive-max; ~{need_gb:.1f} GB"}
+                elif method == "naive" and need_gb > args.naive_gb:
+                    row[method] = {"skipped": f"~{need_gb:.1f} GB > {args.naive_gb:g} GB"}
+                else:
+                    print(f"  running {method:5s} {kind:10s} {where:6s} {n:6d} frames ({pts} points) ...",
+                          file=sys.stderr, flush=True)
+                    row[method] = spawn_binary(spec) if where == "binary" else spawn(spec)
+            a, b = row["ours"], row["naive"]
+            same = "-"
+            if "skipped" not in b:
+                same = compare(a, b, tmp / f"{n}-{kind}-{where}-ours.npy", tmp / f"{n}-{kind}-{where}-naive.npy")
+            results.append({"frames": n, "row": kind if kind != "src" else preset, "where": where, "preset": preset,
+                            "analysis_fps": afps, "points": pts, "ours": a, "naive": b, "same": same})
+
         # ---- the table
         for n in sizes:
             for kind, (preset, kw) in configs.items():
-                pts, afps = points_for(n, preset, kw)
-                row = {}
-                for method in ("ours", "naive"):
-                    spec = {"values": str(vals_path), "n": n, "method": method, "preset": preset, "kw": kw,
-                            "repeat": args.repeat, "labels_out": str(tmp / f"{n}-{kind}-{method}.npy")}
-                    need_gb = 24.0 * pts * pts / 1e9
-                    if method == "naive" and pts > args.naive_max:
-                        row[method] = {"skipped": f"> naive-max; ~{need_gb:.1f} GB"}
-                    elif method == "naive" and need_gb > args.naive_gb:
-                        row[method] = {"skipped": f"~{need_gb:.1f} GB > {args.naive_gb:g} GB"}
-                    else:
-                        print(f"  running {method:5s} {kind:10s} {n:6d} frames ({pts} points) ...",
-                              file=sys.stderr, flush=True)
-                        row[method] = spawn(spec)
-                a, b = row["ours"], row["naive"]
-                same = "-"
-                if "skipped" not in b:
-                    same = compare(a, b, tmp / f"{n}-{kind}-ours.npy", tmp / f"{n}-{kind}-naive.npy")
-                results.append({"frames": n, "row": kind if kind != "src" else preset, "preset": preset,
-                                "analysis_fps": afps, "points": pts, "ours": a, "naive": b, "same": same})
+                measure(n, kind, preset, kw, "pip", args.naive_max)
+                if kind == "default" and n in binary_sizes and not no_binary:
+                    measure(n, kind, preset, kw, "binary", args.binary_naive_max)
+        for n in cluster_sizes:
+            for rate in cluster_rates:
+                measure(n, f"cluster@{rate:g}", "default", {"analysis_fps": rate}, "pip", 0, cluster_only=True)
+        io = None
+        if io_frames:
+            if Path(args.bpy_python).is_file():
+                print(f"  running io {io_frames} frames ...", file=sys.stderr, flush=True)
+                io = spawn({"io": True, "values": str(vals_path), "n": io_frames, "bones": args.io_bones,
+                            "analysis_fps": 30.0}, python=args.bpy_python)
+            else:
+                io = {"error": f"no pip-bpy Python at {args.bpy_python} (--bpy-python)"}
 
     # ---- print
-    print("\n" + "-" * 150)
-    head = (f"{'frames':>7} {'row':>11} {'points':>7} | {'ours s':>7} {'cpu s':>6} {'clust s':>7} {'peak MB':>8} "
-            f"{'load':>5} | {'naive s':>7} {'cpu s':>6} {'peak MB':>8} {'load':>5} | {'naive/ours':>10} "
-            f"{'mem ratio':>9} | labels, cuts")
-    print(head)
-    print("-" * 150)
+    line = "-" * 168
+    print("\n" + line)
+    print(f"{'frames':>7} {'row':>11} {'where':>6} {'points':>7} | {'wall s':>7} {'cpu s':>6} {'clust s':>7} "
+          f"{'peak MB':>8} {'load':>5} | {'naive s':>7} {'peak MB':>8} {'naive/ours':>10} | {'GF32':>5} {'gemm s':>7} "
+          f"{'wall/gemm':>9} {'n^2 s':>7} {'wall/n^2':>8} | labels, cuts")
+    print(line)
     for r in results:
         a, b = r["ours"], r["naive"]
         if "error" in a:
             left = f"{'ERROR: ' + a['error'][:60]:>46}"
+            lim = f"{'-':>5} {'-':>7} {'-':>9} {'-':>7} {'-':>8}"
         else:
             left = (f"{a['wall_s']:7.2f} {a['cpu_s']:6.2f} {a['timing_s'].get('clustering', float('nan')):7.2f} "
                     f"{a['peak_mb']:8.0f} {a['load1']:5.2f}")
+            lim = (f"{a['gflops']['f32']:5.0f} {a['gemm_s']:7.3f} {a['wall_s'] / max(a['gemm_s'], 1e-9):8.1f}x "
+                   f"{a['full_s']:7.2f} {a['wall_s'] / a['full_s']:7.2f}x")
         if "skipped" in b:
-            right, ratio = f"{'skipped: ' + b['skipped']:<30.30}", f"{'-':>10} {'-':>9}"
+            right = f"{'skipped: ' + b['skipped']:<38.38}"
         elif "error" in b:
-            right, ratio = f"{'ERROR: ' + b['error'][:22]:<30}", f"{'-':>10} {'-':>9}"
+            right = f"{'ERROR: ' + b['error'][:30]:<38}"
         else:
-            right = f"{b['wall_s']:7.2f} {b['cpu_s']:6.2f} {b['peak_mb']:8.0f} {b['load1']:5.2f}"
-            ratio = ("-" * 10 + " " + "-" * 9) if "error" in a else \
-                f"{b['wall_s'] / a['wall_s']:9.1f}x {b['peak_mb'] / a['peak_mb']:8.1f}x"
-        print(f"{r['frames']:7d} {r['row']:>11} {r['points']:7d} | {left} | {right} | {ratio} | {r['same']}")
-    print("-" * 150)
-    print("ours s / naive s: wall seconds of segment(); cpu s: user+system CPU seconds of that call (all threads,")
-    print("OpenBLAS workers included, which also count while they spin-wait between products);")
-    print("clust s: the clustering stage alone (Segmentation.timing_s); peak MB: the child's VmHWM; load: 1-min load")
-    print("average around the run (2 CPUs: above 2 the run shared the cores with other work).")
+            right = f"{b['wall_s']:7.2f} {b['peak_mb']:8.0f} {_row_ratio(a, b)}"
+        print(f"{r['frames']:7d} {r['row']:>11} {r['where']:>6} {r['points']:7d} | {left} | {right} | {lim} | "
+              f"{r['same']}")
+    print(line)
+    print("wall s: the call's wall seconds; cpu s: its user+system CPU seconds (all threads); clust s: the")
+    print("clustering stage (Segmentation.timing_s: density peaks and the first reading of the string; for")
+    print("cluster@R the fit alone); peak MB: the child's VmHWM (in the binary the Blender process's, Blender")
+    print("included); load: 1-min load average")
+    print("around the run (2 CPUs: above 2 the run shared the cores with other work). GF32: the child's measured")
+    print("float32 GEMM rate (GFLOP/s, the core's block shape); gemm s: the flops of the distance products the")
+    print("clustering did over the measured rates (the physical limit of that work); n^2 s: the same for every")
+    print("pair of points (rho and delta, float32) and 2,000 x n float64 pairs (d_c): the full-matrix products.")
+    if io is not None:
+        if "error" in io:
+            print(f"io: ERROR: {io['error']}")
+        else:
+            print(f"io (pip bpy {io['blender']}): a {io['frames'] / FPS / 60:g}-minute action at {FPS:g} fps, "
+                  f"{io['bones']} bones, {io['fcurves']} F-curves, {io['keys']:,} keys: read the action "
+                  f"{io['read_s']:.2f} s, write {io['markers']} markers and {io['strips']} strips "
+                  f"{io['write_s']:.2f} s (read + write {io['wall_s']:.2f} s; the core between them at 30 fps "
+                  f"{io['core_s']:.2f} s); peak {io['peak_mb']:.0f} MB; load {io['load1']:.2f}")
     if args.repeat > 1:
         print("every wall time of ours (s): " + "; ".join(
-            f"{r['frames']} {r['row']}: " + ", ".join(f"{w:.2f}" for w in r["ours"].get("walls_s", []))
+            f"{r['frames']} {r['row']} {r['where']}: " + ", ".join(f"{w:.2f}" for w in r["ours"].get("walls_s", []))
             for r in results))
     if any(r["same"].startswith("DIFF") for r in results):
-        print("DIFF: ours computes distances in float32 (|a|^2 + |b|^2 - 2 a.b on mean-centred data), the naive "
+        print("DIFF: ours computes distances in float32 (|a|^2 + |b|^2 - 2 a.b on centred data), the naive "
               "in float64;\n      a point whose two nearest denser candidates are nearly equally far (relative "
               "gap ~1e-5) can join the other one.")
-    req = [r for r in results if r["row"] == args.preset and "error" not in r["ours"]]
-    for r in req:
-        n, a = r["frames"], r["ours"]
-        if n == 10000:
-            print(f"requirement: 10,000 frames under 3 s: {a['wall_s']:.2f} s wall ({a['cpu_s']:.2f} s CPU) at load "
-                  f"{a['load1']:.2f}: {'met' if a['wall_s'] < 3 else 'NOT met'}")
-        if n == 50000:
-            print(f"requirement: 50,000 frames under 60 s and 2 GB: {a['wall_s']:.1f} s, {a['peak_mb']:.0f} MB at load "
-                  f"{a['load1']:.2f}: {'met' if a['wall_s'] < 60 and a['peak_mb'] < 2048 else 'NOT met'}")
+    for r in results:
+        a, n = r["ours"], r["frames"]
+        if "error" in a:
+            continue
+        if n == 10000 and r["row"] == "default":
+            goal = 1.0 if r["where"] == "pip" else 2.0
+            print(f"target: 10,000 frames, default preset, {r['where']} under {goal:g} s: {a['wall_s']:.2f} s wall "
+                  f"({a['cpu_s']:.2f} s CPU, clustering {a['timing_s'].get('clustering', float('nan')):.2f} s) at "
+                  f"load {a['load1']:.2f}: {'met' if a['wall_s'] < goal else 'NOT met'}")
+        if n == 432000:
+            print(f"target: 432,000 frames under 60 s and 2 GB, {r['row']} ({r['points']} points): "
+                  f"{a['wall_s']:.1f} s, {a['peak_mb']:.0f} MB at load {a['load1']:.2f}: "
+                  f"{'met' if a['wall_s'] < 60 and a['peak_mb'] < 2048 else 'NOT met'}"
+                  + (" (clustering only)" if r["row"].startswith("cluster") else ""))
     codes = {r[m].get("code") for r in results for m in ("ours", "naive") if r[m].get("code")}
     codes |= set(check_codes)
     if len(codes) > 1:
@@ -499,7 +792,7 @@ def main(argv=None):
     print(f"uptime at the end: {uptime_line()}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"env": info, "results": results}, indent=1, default=str))
+        Path(args.json).write_text(json.dumps({"env": info, "results": results, "io": io}, indent=1, default=str))
     return 0 if check_ok else 1
 
 
