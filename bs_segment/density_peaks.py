@@ -707,7 +707,15 @@ def nearest_distances(Xq, vq, Xr, vr, *, alpha=1.0, beta=1.0, block=1024):
     nq = len(Xq)
     blocks = _Blocks(X, v, alpha, beta, block)
     out = np.empty(nq)
-    for s in range(0, nq, blocks.block):
-        e = min(s + blocks.block, nq)
-        out[s:e] = blocks.rows(s, e, nq, X.shape[0]).min(axis=1)
+    with single_blas_thread():
+        for s in range(0, nq, blocks.block):
+            e = min(s + blocks.block, nq)
+            if beta == 0.0:  # alpha * sqrt(max(., 0)) is increasing: the same minimum, one root per row
+                d2 = blocks.left[s:e] @ blocks.right[nq:].T
+                out[s:e] = d2.min(axis=1)
+            else:
+                out[s:e] = blocks.rows(s, e, nq, X.shape[0]).min(axis=1)
+        if beta == 0.0:
+            q = np.sqrt(np.maximum(out.astype(np.float32), np.float32(0.0)))
+            out = (q * np.float32(alpha) if alpha != 1.0 else q).astype(np.float64)
     return out
