@@ -65,7 +65,7 @@ from bs_segment.features import pose_features  # noqa: E402
 from baselines import kernelcpd_segment, pca_segment, ppca_segment, ruptures_available  # noqa: E402
 from baselines.kernelcpd import ANALYSIS_FPS, DEFAULT_PENALTY, RUPTURES_MISSING  # noqa: E402
 
-CMU_TRIALS = ("86_01", "86_09")
+CMU_TRIALS = ("86_01", "86_09", "86_10", "86_11")
 DEFAULT_SYNTHETIC_SEEDS = (0, 1, 2)
 
 #: The Behavior String paper's Table II (precision %, recall %), all on CMU subject 86.
@@ -283,6 +283,7 @@ class Method:
 METHODS = {
     "paper": Method("paper", "ours: paper preset", True),
     "default": Method("default", "ours: default preset", True),
+    "told": Method("told", "ours told the true count", True),
     "pca": Method("pca", "PCA (Barbic 2004)", False),
     "ppca": Method("ppca", "PPCA (Barbic 2004)", False),
     "kcpd-true": Method("kcpd-true", "KernelCPD true count", False, True),
@@ -321,8 +322,9 @@ def run_method(method: Method, trial: Trial) -> dict:
     n = trial.n_frames
     out = {"method": method.key, "trial": trial.name}
     t0 = time.perf_counter()
-    if method.key in ("paper", "default"):
-        result = bs.segment(motion, preset=method.key)
+    if method.key in ("paper", "default", "told"):
+        result = (bs.segment(motion, n_cuts=trial.n_true) if method.key == "told"
+                  else bs.segment(motion, preset=method.key))
         out["time_s"] = time.perf_counter() - t0
         out["cuts"] = [int(c) for c in result.cuts]
         out["groups"] = groups_from_segments(result.segments, n)
@@ -512,7 +514,7 @@ def render_cut_lists(trials, runs_by_trial, method_keys) -> str:
 
 def render_cycles(trial, runs) -> tuple[str, dict]:
     keys = [k for k in ("paper", "default") if k in runs and "error" not in runs[k]]
-    if not keys:
+    if not keys or trial.name not in ("86_01",):
         return "", {}
     data = {k: cycles_for_labels(runs[k], trial) for k in keys}
     header = ["behaviour", "human (Table III)", "paper BS"] + [f"ours {k}" for k in keys]
@@ -532,6 +534,22 @@ def render_cycles(trial, runs) -> tuple[str, dict]:
     text = (f"Cycle lengths on {trial.name} (source frames at {trial.motion.fps:g} fps): our key word "
             f"covering most of each ground-truth behaviour\n" + text)
     return text, data
+
+
+#: Real takes whose cycles no human measured: the bench prints what the default finds there.
+UNMEASURED_CYCLE_TRIALS = ("86_10", "86_11")
+
+
+def render_found_cycles(trial, run) -> tuple[str, dict]:
+    """The default's cycle for each ground-truth behaviour of a take with no human cycle figures."""
+    data = cycles_for_labels(run, trial)
+    rows = []
+    for name in trial.label_names:
+        c = data.get(name)
+        rows.append([name, "none" if c is None else f"{c['cycle_frames']:.0f} frames = "
+                     f"{c['cycle_frames'] / trial.motion.fps:.2f} s ({c['word']}, {c['share']:.0%} of its frames)"])
+    return (f"Cycle lengths the default finds on {trial.name} (no human figures exist for this take)\n"
+            + table(rows, ["behaviour", "ours default"], set()), data)
 
 
 def render_synthetic_cycles(trials, runs_by_trial) -> tuple[str, dict]:
@@ -619,6 +637,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", metavar="OUT", help="also write every number to this JSON file")
     ap.add_argument("--cuts", action="store_true",
                     help="also list every method's cuts beside the ground-truth windows")
+    ap.add_argument("--no-take-out", action="store_true",
+                    help="skip the leave-one-take-out search over the real takes (run when two or more are given)")
     args = ap.parse_args(argv)
 
     method_keys = parse_list(args.methods, list(METHODS), "method")
@@ -667,6 +687,12 @@ def main(argv=None) -> int:
                 print(f"[accuracy]   failed: {run['error']}", file=sys.stderr)
             runs_by_trial[trial.name][key] = run
 
+    take_out = None
+    real = [t for t in trials if t.group == "cmu"]
+    if len(real) >= 2 and not args.no_take_out:
+        take_out = run_take_out(real, runs_by_trial, method_keys)
+        print(take_out.pop("text"))
+        print()
     text, summary = render(trials, runs_by_trial, skipped, method_keys)
     print(text)
     if args.cuts:
@@ -677,6 +703,12 @@ def main(argv=None) -> int:
     if t01 is not None:
         ctext, cycles = render_cycles(t01, runs_by_trial["86_01"])
         if ctext:
+            print()
+            print(ctext)
+    for t in trials:
+        if t.name in UNMEASURED_CYCLE_TRIALS and "default" in runs_by_trial[t.name] \
+                and "error" not in runs_by_trial[t.name]["default"]:
+            ctext, cycles[t.name] = render_found_cycles(t, runs_by_trial[t.name]["default"])
             print()
             print(ctext)
     stext, synth_cycles = render_synthetic_cycles(trials, runs_by_trial)
@@ -705,6 +737,7 @@ def main(argv=None) -> int:
             "paper_table_ii": [{"algorithm": a, "precision": p, "recall": r} for a, p, r in PAPER_TABLE_II],
             "paper_table_iii": {k: {"name": v[0], "paper_bs": v[1], "human": list(v[2])}
                                 for k, v in PAPER_TABLE_III.items()},
+            "take_out": take_out,
             "skipped": skipped,
         }
         out = Path(args.json)
@@ -712,6 +745,26 @@ def main(argv=None) -> int:
         out.write_text(json.dumps(payload, indent=1, default=_json_default))
         print(f"\nwrote {out}", file=sys.stderr)
     return 0
+
+
+def run_take_out(real, runs_by_trial, method_keys):
+    """The leave-one-take-out table (``take_out.py``) on the real takes, with the methods
+    that choose nothing from data beside it, from this run."""
+    import take_out
+
+    def kcpd(trial, pen):
+        return kernelcpd_segment(paper_pose(trial.motion), float(trial.motion.fps), pen=pen,
+                                 analysis_fps=ANALYSIS_FPS)
+
+    result = take_out.leave_one_take_out(real, kcpd=kcpd if ruptures_available() else None,
+                                         log=lambda m: print(m, file=sys.stderr, flush=True))
+    fixed = {}
+    for key in ("told", "kcpd-true", "pca", "ppca", "paper"):
+        if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
+            fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"], runs_by_trial[t.name][key]["n_reported"],
+                                                  runs_by_trial[t.name][key]["n_true"]) for t in real}
+    result["text"] = take_out.render(result, fixed)
+    return result
 
 
 def _json_default(o):

@@ -26,9 +26,10 @@ import numpy as np
 
 from .errors import MotionError, ParameterError
 from .motion import Motion
-from .rotations import continuous_quat, euler_xyz_from_quat, quat_from_axis_angle, quat_from_euler, rotvec_from_quat
+from .rotations import (continuous_quat, euler_xyz_from_quat, quat_from_axis_angle, quat_from_euler, quat_multiply,
+                        rotvec_from_quat)
 
-__all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step"]
+__all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step", "travel_features"]
 
 ROTATIONS = ("euler", "unwrap", "expmap")
 
@@ -112,3 +113,53 @@ def analysis_step(fps: float, analysis_fps) -> int:
     if analysis_fps is None or analysis_fps >= fps:
         return 1
     return max(1, int(round(fps / float(analysis_fps))))
+
+
+#: The root's travel is averaged over this long: a step's sway of the pelvis is smoothed
+#: away, a turn or a stop is not.
+TRAVEL_SMOOTH_SECONDS = 0.25
+#: The floor must spread this many times further than the root moves above it (std ratio)
+#: before the root is said to travel over it.
+MIN_FLOOR_SPREAD = 2.0
+
+
+def travel_features(motion: Motion):
+    """How the root moves over the floor, per frame: ``(speed, |turn rate|)`` (n, 2), or None.
+
+    The pose leaves the root out (where the performer stands and faces says nothing about
+    what they do), but how fast the root goes across the floor and how fast it turns do not
+    depend on where or which way: a walk travels, a punch stands, a walk that turns round
+    slows and turns. *Up* is the axis along which the root's translation spreads least
+    (a floor is a plane); speed is in translation units per second, the turn rate in
+    degrees per second about up, both averaged over ``TRAVEL_SMOOTH_SECONDS``. None when
+    the motion has no root translation and rotation, or its root does not spread over a
+    plane (nothing travels).
+    """
+    if motion.n_frames < 3:
+        return None
+    trans = next((j for j in motion.joints if j.is_root and j.kind == "translation" and len(j.channels) == 3), None)
+    rot = next((j for j in motion.joints if j.is_root and j.kind in ("euler", "quaternion", "axis_angle")), None)
+    if trans is None or rot is None:
+        return None
+    P = motion.values[:, list(trans.channels)].astype(np.float64)
+    if not np.all(np.isfinite(P)):
+        return None
+    spread, axes = np.linalg.eigh(np.cov(P, rowvar=False))  # ascending
+    if spread[1] <= 0.0 or spread[1] < MIN_FLOOR_SPREAD ** 2 * max(spread[0], 0.0):
+        return None
+    up = axes[:, 0]
+    step = np.diff(P, axis=0)
+    across = np.linalg.norm(step - np.outer(step @ up, up), axis=1) * motion.fps
+    q = continuous_quat(joint_quat(motion, rot))
+    turn = rotvec_from_quat(quat_multiply(q[1:], q[:-1] * np.array([1.0, -1.0, -1.0, -1.0]))) @ up
+    rate = np.degrees(turn) * motion.fps
+    if not np.all(np.isfinite(rate)):
+        return None
+    width = max(1, int(round(TRAVEL_SMOOTH_SECONDS * motion.fps)))
+    out = np.stack([np.concatenate([v[:1], v]) for v in (across, rate)], axis=1)  # frame i: step i-1 -> i
+    if width > 1 and out.shape[0] >= width:
+        kernel = np.ones(width) / width
+        pad = np.pad(out, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
+        out = np.stack([np.convolve(pad[:, c], kernel, mode="valid") for c in range(2)], axis=1)
+    out[:, 1] = np.abs(out[:, 1])
+    return out

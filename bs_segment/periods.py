@@ -16,11 +16,6 @@ Lags run from ``min_seconds`` (0.25 s) to half the clip (two cycles must fit) or
 ``max_seconds`` (10 s), whichever is shorter. The search runs on at most 30 samples per
 second and 4,000 evenly spaced start times; the best lag is then refined at the source
 rate within one coarse step.
-
-Measured (``bench/accuracy.py`` cycle tables): synthetic takes within 3 % of the
-generator's period where the windows rule was within 3 % too and also on clips the
-windows rule left without a cycle; CMU 86_01 jumping 270 and kicking 294 frames (human
-250-270 and 290-320), walking about 206 (human 170-190; the windows rule said 255).
 """
 
 from __future__ import annotations
@@ -33,7 +28,7 @@ from .features import analysis_step
 
 __all__ = ["clip_period", "with_clip_periods", "known_clip_period", "weighted_cycle"]
 
-#: Cycles are searched on at most this many samples per second (``transitions.py`` too).
+#: Cycles are searched on at most this many samples per second.
 SEARCH_FPS = 30.0
 _MAX_STARTS = 4000
 
@@ -100,7 +95,7 @@ def with_clip_periods(X, fps, segments, behaviors, *, known=None):
 
     A behaviour's cycle is the mean of its clips' cycles weighted by clip length (clips
     without a cycle left out; None when none has one). ``known`` maps ``(start, end)`` to the
-    cycle of a clip measured already (``transitions.move_transitions`` fills it).
+    cycle of a clip measured already.
     """
     known = {} if known is None else known
     segs = [replace(s, cycle_frames=known_clip_period(X, fps, s, known)) for s in segments]

@@ -1,9 +1,17 @@
-"""The whole method: features -> density peaks -> Behavior String -> key words -> cuts,
-then (default preset) a second look at the clips with the poses themselves
-(``second_look.py``: split long clips, join steady neighbours and close behaviours), each
-clip's trailing transition given to the next (``transitions.py``), each turn of the root
-beside a cut given to the travelling clip (``turns.py``; the root's channels, which the pose
-leaves out) and cycles from the poses (``periods.py``).
+"""The whole method, in its stages:
+
+1. features: every frame's pose (joint rotations, root excluded), ``features.py``;
+2. density peaks on the analysis-rate poses: every frame gets a letter, the letters' runs
+   are the Behavior String and its cyclic words the key words (``density_peaks.py``,
+   ``behavior_string.py``, ``key_words.py``);
+3. cuts: the ``paper`` preset reads them off the key words (Section IV.B, ``cuts.py``); the
+   ``default`` one minimises one penalised segmentation cost exactly and places each cut
+   at the source rate (``change_points.py``), or takes the cuts it is given;
+4. behaviours: clips coded more cheaply together than apart are one behaviour
+   (``change_points.group_clips``; the paper's: the key word covering each clip), each clip
+   named by the key word that covers most of it;
+5. cycles: the lag at which a clip's poses come back (``periods.py``), or the paper's mean
+   key-word window.
 
 All positions are 0-based sample indices of the source motion; the report turns them
 into source frame numbers.
@@ -17,21 +25,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .behavior_string import LETTERS, Run, format_runs, letters_by_first_use, runs_from_labels
-from .cuts import cut_points, key_word_cycles, segments_from_cuts
+from .change_points import cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts, standardize
+from .cuts import Behavior, Segment, covering_word, cut_points, find_stretches, key_word_cycles, segments_from_cuts
 from .density_peaks import DensityPeaks
 from .errors import MotionError, ParameterError
-from .features import analysis_step, pose_features, speed
-from .given_cuts import check_cuts, segments_at_cuts
+from .features import analysis_step, pose_features, speed, travel_features
 from .key_words import key_words
 from .motion import Motion
 from .presets import resolve_params
-from .periods import known_clip_period, with_clip_periods
-from .second_look import join_close_behaviors, join_steady_neighbors, pose_judges, split_long_clips
-from .transitions import move_transitions
-from .turns import give_turns_to_travel
-from .units import unit_segments
+from .periods import with_clip_periods
 
-__all__ = ["Segmentation", "segment", "MIN_ANALYSIS_SAMPLES"]
+__all__ = ["Segmentation", "segment", "check_cuts", "MIN_ANALYSIS_SAMPLES"]
 
 #: Fewer analysis samples than this cannot hold two behaviours' cycles.
 MIN_ANALYSIS_SAMPLES = 10
@@ -86,9 +90,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     fps : float, optional
         Frame rate of an array motion.
     cuts : sequence of int, optional
-        Use these cuts instead of finding them: 0-based sample rows where clips start
-        (sorted, unique, inside the take). The clips are grouped into behaviours and
-        their cycles measured as usual (``given_cuts.py``).
+        Cut the take exactly here (0-based rows where a clip starts, increasing): no cut is
+        searched; behaviours, key words and cycles are found for these clips.
 
     Returns
     -------
@@ -122,49 +125,118 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
         raise MotionError("the pose never changes: nothing to segment")
     t1 = time.perf_counter()
     top = _read_motion(X, motion.fps, step, p, min_cluster_seconds=p["min_cluster_seconds"],
-                       progress=lambda f, m: report(0.9 * f, m))
+                       progress=lambda f, m: report(0.8 * f, m))
     t2 = time.perf_counter()
-    res, labels, runs, words = top.clustering, top.labels, top.runs, top.words
-    segments, behaviors, stretches = top.segments, top.behaviors, top.stretches
-    Xa, va = top.features, top.speed
-    look = dict(d_c=res.d_c, alpha=p["alpha"], beta=p["beta"], min_apart=p["behavior_apart"], block=p["block"])
-    min_keep = max(1, int(round(p["min_segment_seconds"] * motion.fps)))  # the shortest clip, in source frames
-    if cuts is not None:
-        segments, behaviors = segments_at_cuts(n, cuts, top, step, lone_frames=p["lone_letter_seconds"] * motion.fps,
-                                               join=p["join_clips"], look=look)
-    if p["split_clips"] and cuts is None:
-        min_clip = max(2 * int(round(p["min_segment_seconds"] * motion.fps)), MIN_ANALYSIS_SAMPLES * step)
-        segments, behaviors = split_long_clips(
-            Xa, va, step, top, min_clip_frames=min_clip,
-            min_piece_frames=min_keep,
-            read_local=lambda s, e: _read_motion(X[s:e + 1], motion.fps, step, p,
-                                                 min_cluster_seconds=local_min_cluster_seconds(p),
-                                                 d_c=LOCAL_CUTOFF_SHARE * res.d_c),
-            progress=lambda f, m: report(0.9 + 0.09 * f, m), **look)
-    if p["join_clips"] and cuts is None:
-        segments, behaviors = join_steady_neighbors(Xa, va, step, segments, behaviors, alpha=p["alpha"],
-                                                    beta=p["beta"], block=p["block"])
-        segments, behaviors = join_close_behaviors(Xa, va, step, segments, behaviors, **look)
-    measured = {}  # clip (start, end) -> cycle, measured once for the transitions and the cycles
-    if p["transition_ratio"] > 0 and cuts is None:
-        segments = move_transitions(X, motion.fps, segments, ratio=p["transition_ratio"], min_keep_frames=min_keep,
-                                    periods=measured)
-    if p["turn_rate"] > 0 and cuts is None:
-        segments = give_turns_to_travel(motion, segments, min_rate=p["turn_rate"], min_keep_frames=min_keep,
-                                        cycles=lambda sg: known_clip_period(X, motion.fps, sg, measured))
-    if p["cycle_rule"] == "self_similarity":
-        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=measured)
-    cuts = [s.start for s in segments[1:]]
-    kws = key_word_cycles(words, stretches)
+    res, labels, runs, words, stretches = top.clustering, top.labels, top.runs, top.words, top.stretches
+    if cuts is not None or p["analysis"] == "kernel":
+        report(0.8, "cuts")
+        segments, behaviors = _kernel_segments(motion, X, step, p, labels, stretches, cuts,
+                                               groups=joint_groups(names))
+    else:
+        segments, behaviors = top.segments, top.behaviors
     t3 = time.perf_counter()
+    if p["cycle_rule"] == "self_similarity":
+        report(0.9, "cycles")
+        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
+    kws = key_word_cycles(words, stretches)
+    t4 = time.perf_counter()
     report(1.0, "done")
     return Segmentation(
         n_frames=n, fps=motion.fps, analysis_fps=motion.fps / step, step=step, preset=preset, params=p, d_c=res.d_c,
         rho=res.rho, delta=res.delta, gamma=res.gamma, centers=top.centers, labels=labels, runs=runs,
-        behavior_string=format_runs(runs), key_words=kws, cuts=list(map(int, cuts)), segments=segments,
-        behaviors=behaviors, feature_names=names,
-        timing_s={"features": t1 - t0, "clustering": t2 - t1, "second_look": t3 - t2},
+        behavior_string=format_runs(runs), key_words=kws, cuts=[int(s.start) for s in segments[1:]],
+        segments=segments, behaviors=behaviors, feature_names=names,
+        timing_s={"features": t1 - t0, "clustering": t2 - t1, "cuts": t3 - t2, "cycles": t4 - t3},
     )
+
+
+def joint_groups(names):
+    """Column indices of each joint's channels (``"lfemur.ex"`` -> ``lfemur``), in order."""
+    groups = {}
+    for i, name in enumerate(names):
+        groups.setdefault(name.rsplit(".", 1)[0], []).append(i)
+    return list(groups.values())
+
+
+def _kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups=None):
+    """Clips and behaviours by the penalised kernel cost (``change_points.py``): the cuts
+    minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
+    source rate, then clips grouped by the same cost."""
+    n, fps = X.shape[0], motion.fps
+    Z = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
+    phi, _ = kernel_features(Z[::step])
+    afps = fps / step
+    penalty = p["cut_penalty"] * afps  # seconds of kernel cost -> samples
+    min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
+    if given is not None:
+        cuts = list(given)
+    else:
+        min_size = max(1, int(np.ceil(min_rows / step)))
+        if p["n_cuts"]:
+            coarse = cuts_for_count(phi, n_cuts=p["n_cuts"], min_size=min_size)
+        else:
+            coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size)
+        cuts = [c * step for c in coarse]
+        if p["refine_seconds"] > 0:
+            cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
+                               core_frames=int(round(REFINE_CORE_SECONDS * fps)), min_size=min(min_rows, step * min_size),
+                               gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
+    bounds = [0] + list(cuts) + [n]
+    coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
+    ids = group_clips(phi, coarse_bounds, penalty=penalty)
+    units = [(s.start, s.end, s.word) for s in stretches]
+    segments = [Segment(a, b - 1, bid, None, None) for a, b, bid in zip(bounds[:-1], bounds[1:], ids)]
+    behaviors = []
+    for bid in range(max(ids) + 1):
+        clips = tuple(k for k, i in enumerate(ids) if i == bid)
+        # the behaviour's word: the key word covering most of its frames (or its most frequent letter)
+        words = {}
+        for k in clips:
+            w = covering_word(units, labels, segments[k].start, segments[k].end)
+            words[w] = words.get(w, 0) + segments[k].length
+        word = max(words, key=words.get)
+        behaviors.append(Behavior(bid, word, clips, None))
+    segments = [Segment(s.start, s.end, s.behavior, behaviors[s.behavior].word, None) for s in segments]
+    return segments, behaviors
+
+
+def check_cuts(cuts, n_frames):
+    """``cuts`` as a list of ints: 0-based rows where clips start, sorted, unique, inside
+    ``1 .. n_frames - 1``; ParameterError otherwise."""
+    if isinstance(cuts, (str, bytes)) or not hasattr(cuts, "__iter__"):
+        raise ParameterError(f"cuts must be a list of sample rows, got {cuts!r}")
+    out = []
+    for c in cuts:
+        if isinstance(c, bool) or not isinstance(c, (int, np.integer)) and not (
+                isinstance(c, (float, np.floating)) and float(c).is_integer()):
+            raise ParameterError(f"cuts must be whole sample rows, got {c!r}")
+        out.append(int(c))
+    if any(b <= a for a, b in zip(out, out[1:])):
+        raise ParameterError(f"cuts must be sorted and unique, got {out}")
+    if out and (out[0] < 1 or out[-1] > n_frames - 1):
+        raise ParameterError(f"cuts must lie in 1..{n_frames - 1} (a clip starts at each), got {out}")
+    return out
+
+
+#: How far beyond the refinement window each clip's poses are read to place a cut.
+REFINE_CORE_SECONDS = 10.0
+#: A clip's poses "come back" when they are met again at least this much later.
+REFINE_GAP_SECONDS = 0.25
+
+
+def cut_features(motion, X, groups, *, travel_weight):
+    """The rows the cut criterion sees: the pose with each joint whitened
+    (``change_points.standardize``), beside the root's travel over the floor (speed and turn
+    rate, ``features.travel_features``), each standardised and weighted ``travel_weight``
+    pose directions, when the motion has a travelling root."""
+    Z = standardize(X, groups)
+    travel = travel_features(motion) if travel_weight > 0 else None
+    if travel is None:
+        return Z
+    sd = travel.std(axis=0)
+    keep = sd > 0
+    T = (travel[:, keep] - travel[:, keep].mean(axis=0)) / sd[keep]
+    return np.hstack([Z, np.sqrt(travel_weight) * T])
 
 
 @dataclass
@@ -181,17 +253,6 @@ class _Reading:
     segments: list
     behaviors: list
     stretches: list
-
-
-def local_min_cluster_seconds(p):
-    """Cluster size for the second look at a clip (see ``second_look.py``): a behaviour as short as
-    ``min_segment_seconds`` spelled by a key word of up to 3 letters (the paper's longest)
-    holds a third of that per letter."""
-    return p["min_segment_seconds"] / 3.0
-
-
-#: The second look reads a clip with this share of the take's ``d_c`` (see ``second_look.py``).
-LOCAL_CUTOFF_SHARE = 0.5
 
 
 def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=None):
@@ -214,14 +275,8 @@ def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=Non
     runs = runs_from_labels(labels)
     words = key_words([r.letter for r in runs], min_count=p["min_word_count"])
     lone_frames = p["lone_letter_seconds"] * fps
-    min_seg = int(round(p["min_segment_seconds"] * fps))
-    if p["analysis"] == "paper":
-        cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=lone_frames)
-        segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
-    else:
-        nearer, vote = pose_judges(Xa, v, step, alpha=p["alpha"], beta=p["beta"], block=p["block"])
-        segments, behaviors, stretches = unit_segments(runs, [w.word for w in words], lone_frames=lone_frames,
-                                                       min_segment_frames=max(min_seg, 1), nearer=nearer, vote=vote)
+    cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=lone_frames)
+    segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
     return _Reading(Xa, v, res, centers, labels, runs, words, segments, behaviors, stretches)
 
 

@@ -2,7 +2,8 @@
 
 ``paper`` is the paper's method literally: raw Euler angles at the source rate,
 alpha = beta = 1, d_c so that 1 % of points are neighbours, theta = 0.05, words seen at
-least 3 times, lone letters longer than 600 frames at 120 fps (5 s) cut.
+least 3 times, lone letters longer than 600 frames at 120 fps (5 s) cut. Given ``cuts=``,
+it groups the clips with the kernel cost (``cut_penalty``) like the default.
 
 ``default`` is the setting the accuracy benchmark (``bench/accuracy.py``) supports; each
 place where it differs from ``paper`` is listed in ``DEFAULT_CHANGES`` with its reason.
@@ -93,19 +94,21 @@ PARAMETERS = {
     "max_centers": (_num(1, 52, integer=True), "at most this many clusters (letters)"),
     "min_cluster_seconds": (_num(0.0), "a cluster holding less time than this loses its centre (0: keep all)"),
     "min_word_count": (_num(1, integer=True), "a word seen fewer times is a transition"),
-    "analysis": (_choice(("paper", "units")), "string analysis: paper (Section IV.B cut rule) or units (units.py)"),
-    "lone_letter_seconds": (_num(0.0), "a lone letter lasting longer is its own behaviour (paper: 600 frames at 120 fps)"),
-    "min_segment_seconds": (_num(0.0), "units: a clip shorter than this joins the neighbour sharing more of its letters "
-                                       "(a tie: the nearer by poses); short pieces in a row are read together"),
-    "split_clips": (_bool, "read every clip of at least 2 x min_segment_seconds again on its own (second_look.py)"),
-    "join_clips": (_bool, "join neighbouring clips that differ no more than they change inside, and behaviours "
-                          "whose frames are not apart and never neighbours (second_look.py)"),
-    "behavior_apart": (_num(0.0, lo_open=True),
-                       "second look: frames this many d_c apart (median nearest-frame distance) are different behaviours"),
-    "transition_ratio": (_num(0.0), "a clip's last frames that repeat its cycle this many times worse than its median "
-                                    "go to the next clip (transitions.py; 0: off)"),
-    "turn_rate": (_num(0.0), "a root turning faster than this many degrees per second beside a cut goes with the "
-                             "travelling clip (turns.py; 0: off)"),
+    "analysis": (_choice(("paper", "kernel")),
+                 "how cuts are found: paper (Section IV.B: where a key word's stretch ends) or kernel "
+                 "(the least penalised kernel cost of the clips, change_points.py)"),
+    "lone_letter_seconds": (_num(0.0), "paper: a lone letter lasting longer is its own behaviour (600 frames at 120 fps)"),
+    "min_segment_seconds": (_num(0.0, 3600.0), "kernel: the shortest clip, in seconds"),
+    "n_cuts": (_num(0, 10000, integer=True), "kernel: cut the take exactly this many times (0: as many as the "
+                                            "penalty pays for)"),
+    "cut_penalty": (_num(0.0, 3600.0, lo_open=True),
+                    "kernel: the price of a cut, in seconds of kernel cost (a clip that repeats one pose costs 0, one "
+                    "whose poses are all unlike each other about its length); also the price that keeps two clips "
+                    "apart as different behaviours"),
+    "travel_weight": (_num(0.0, 1000.0), "kernel: the root's travel over the floor (speed, turn rate) weighs as much "
+                                         "as this many pose directions in the cut criterion (0: poses only)"),
+    "refine_seconds": (_num(0.0, 60.0), "kernel: each cut is placed at the source rate within this many seconds "
+                                        "(0: where the analysis rate puts it)"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
                    "clip cycles: windows (paper: mean matched window of the key word) or self_similarity (periods.py)"),
     "bones": (_bones, "use only these joints (None: all but the root)"),
@@ -129,93 +132,51 @@ PRESETS = {
         "min_word_count": 3,
         "analysis": "paper",
         "lone_letter_seconds": 5.0,
-        "min_segment_seconds": 0.0,
-        "split_clips": False,
-        "join_clips": False,
-        "behavior_apart": 3.0,
-        "transition_ratio": 0.0,
-        "turn_rate": 0.0,
+        "min_segment_seconds": 3.0,
+        "n_cuts": 0,
+        "cut_penalty": 0.8,
+        "refine_seconds": 0.0,
+        "travel_weight": 0.0,
         "cycle_rule": "windows",
         "bones": None,
         "block": 1024,
     },
 }
 PRESETS["default"] = dict(
-    PRESETS["paper"], rotation="expmap", analysis_fps=120.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
-    min_delta=1.0,
-    min_density=0.0, min_cluster_seconds=3.0, analysis="units", lone_letter_seconds=3.0, min_segment_seconds=3.0,
-    split_clips=True, join_clips=True, transition_ratio=2.5, turn_rate=30.0,
-    cycle_rule="self_similarity")
+    PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
+    min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
+    refine_seconds=0.5, travel_weight=3.0, cycle_rule="self_similarity")
 
-#: Where ``default`` differs from ``paper``, and why. Figures: micro precision/recall or cuts
-#: correct of reported on CMU 86_01 + 86_09 (``python bench/accuracy.py``; the paper preset gets
-#: 0.50/0.20) and on the generated groups of the same script (``--trials hard``: 19 takes, 59
-#: cuts; ``unseen``: 65 further seeds, 195 cuts; ``brief``: 20 takes of 3.5-4.5 s behaviours,
-#: 60 cuts; ``turns``: 10 walks turning round beside a behaviour done standing, 20 cuts). The
-#: default scores CMU 1.00/1.00 (10 of 10, ARI 0.90; the same with the takes resampled to 60 and
-#: 30 fps), hard 59 of 59, unseen 193 of 195, brief 60 of 60, turns 20 of 20. A
-#: string-analysis setting that won on CMU alone (0.80/0.80 before the second look) found 0 of 8
-#: cuts around held poses and 2 of 8 on the squat rigs of ``tests/binary``: not kept.
+#: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
+#: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
+#: ``cut_penalty``, ``min_segment_seconds`` and ``refine_seconds`` are the ones its take-out
+#: search (``--loo``) picks on every fold.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
-                "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts); "
-                "on CMU raw Euler angles score the same",
-    "analysis_fps": "at most 120 fps (CMU's rate; slower sources are analysed at their own rate): 30 fps is 16x "
-                    "cheaper (use it for hour-long takes) and finds 10 of 10 on CMU and 59 of 59 hard generated "
-                    "cuts too, but 191 of 199 reported on the unseen takes (120 fps: 193 of 195); 60 fps: CMU "
-                    "10 of 10, hard 59 of 59",
-    "beta": "0: the speed term of Eq. 2 lowered CMU P/R wherever it was tried (e.g. 0.80/0.80 -> 0.67/0.60)",
+                "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts)",
+    "analysis_fps": "15 fps: a behaviour's cycle lasts a second or more, so 15 samples a second still see every "
+                    "pose it passes through; the cuts are then placed at the source rate (refine_seconds), and "
+                    "the distance work is 64 times smaller than at 120 fps",
+    "beta": "0: the speed magnitude of Eq. 2 separates a pose passed quickly from the same pose passed "
+            "slowly, which splits one behaviour into letters for its fast and slow phases",
     "min_neighbors": "20: on short or low-rate takes 1 % of the points is a handful, too few for a density "
-                     "estimate; the share is raised so a point has 20 neighbours on average. CMU at 120 and 60 "
-                     "fps is the same for any floor from 0 to 30; CMU resampled to 30 fps (bench --trials "
-                     "cmu-rates) finds 10 of 10 at 20, 9 of 10 at 25 and 30 (before the turn rule 9 and 7; before "
-                     "the transition rule: 8 of 10 "
-                     "at 15 and 20, 7 of 11 at 0 and 10, 6 of 10 at 25 and 30); hard and unseen takes are the "
-                     "same from 0 to 30 (42 generated takes resampled to 30 fps: 136 of 138 at 20 and at 30). "
-                     "The cost, before the one-behaviour split of the second look: brief takes (--trials "
-                     "brief, 3.5-4.5 s behaviours at 120 fps, where 1 % is 24 neighbours) found 56 of 60 at 20, "
-                     "57 at 25, 59 at 30 (with it: 60 at 20). Real captures at 30 fps were preferred to clean "
-                     "generated ones. An earlier default needed 30 on short 30 fps takes "
-                     "(13/15 -> 18/18 cuts found/reported); the second look made that moot",
+                     "estimate; the share is raised so a point has 20 neighbours on average",
     "center_rule": "delta: every density peak at least d_c (the kernel's reach) from any denser point is a "
-                   "centre; the gamma-gap rule finds 2-3 clusters on CMU, too few to tell walking from the "
-                   "behaviours between walks (0.33/0.10 with it)",
-    "min_cluster_seconds": "3 s: a centre whose cluster holds less than 3 s of frames is a point the motion only "
-                           "passes through (fast squats split into a dozen one-frame letters); without it the "
-                           "squat rigs lose most cuts (8/8 -> 2/7 cuts found/reported)",
-    "analysis": "units (units.py): cuts at both ends of every behaviour, clips of 3 s at least (none: 99 cuts "
-                "reported for 48 on the generated takes); the paper's end-only cut rule misses every behaviour "
-                "that is one long letter and over-cuts the rest. A letter held for two cycles inside a key word's "
-                "stretch is a unit of its own, its boundary placed by the poses (hard bench takes 56 of 60 -> 59 "
-                "of 59 with the steady-neighbour join; CMU the same, 86_01's kick is such a letter)",
-    "lone_letter_seconds": "3 s, the shortest clip: a lone letter that long is a behaviour. 2 s gives CMU 8 of 11 "
-                           "(a 3 s pause inside 86_09's look-around is cut), 5 s (the paper's) 8 of 10 but loses "
-                           "cuts around short behaviours (held-pose steps: 139 vs 141 of 144); 3 and 4 s: 8 of 10 "
-                           "and 141",
-    "split_clips": "on (second_look.py): clips of 6 s or more are read again on their own and split where the "
-                   "pieces are 3 d_c apart; without it CMU 0.78/0.70 (7 of 9), with it 0.80/0.80 (86_01 kick -> punch "
-                   "found); takes whose clusters are forced to merge behaviours 4 -> 36 of 36; exercise routines "
-                   "whose rests hold an exercise pose (8 takes, 48 cuts) 29 of 31 reported -> 46 of 48; no other "
-                   "generated take changes (12 local cuts inside long, drifting behaviours rejected). A clip "
-                   "the local string reads as one behaviour is split at its best letter-share split when the "
-                   "pieces are apart and 15x further apart than their own change: brief takes 56 -> 60 of 60, "
-                   "unseen 194 -> 193 of 195, CMU the same",
-    "join_clips": "on (second_look.py): behaviours whose frames are less than 3 d_c apart and never neighbours "
-                  "are one; CMU ARI 0.76 -> 0.86 (the three walks of 86_01 get one id), generated takes unchanged; "
-                  "neighbouring clips apart by less than 1.5 x the smaller of their own changes are one clip "
-                  "(held poses that sway: 12 false cuts fewer on 65 seeded takes, none lost)",
-    "transition_ratio": "2.5 (transitions.py): a clip's trailing frames whose poses do not come back one cycle "
-                        "earlier (2.5x the clip's median mismatch) go to the next clip; CMU 8 -> 9 of 10 (86_09 "
-                        "clap -> stand-and-clap), unseen 193 -> 194 of 195, brief 55 -> 56 of 56; CMU needs 2 to 3, "
-                        "the generated takes are the same from 1.5 to 5",
-    "turn_rate": "30 degrees per second (turns.py): a turn of the root beside a cut between a clip that travels "
-                 "(goes straight over the floor) and one that stands goes with the travelling clip (within half "
-                 "its cycle); CMU 9 -> 10 of 10 (86_01 walk -> kick 3303 -> 3217; each walk of both takes that "
-                 "ends beside another behaviour turns round there), the same at 60 and 30 fps and for rates "
-                 "from 15 to 45; the generated groups have no turns and are unchanged, turn takes 0 -> 20 of 20",
-    "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back; "
-                  "generated takes within 1 % of the true period (windows: within 3 %, one behaviour none); "
-                  "86_01 walking 206, jumping 270, kicking 294 frames (windows: 255, 282, 968)",
+                   "centre; the gamma-gap rule keeps only the two or three largest clusters, too few letters to "
+                   "tell the behaviours apart",
+    "min_cluster_seconds": "3 s: a centre whose cluster holds less than 3 s of frames is a pose the motion only "
+                           "passes through; it would be a letter of its own for a fraction of a cycle",
+    "analysis": "kernel (change_points.py): one criterion, the kernel cost of the clips plus a price per cut, "
+                "minimised exactly; the paper's rule cuts only where a key word's stretch ends, so a behaviour "
+                "spelled by one long letter is never cut off, and every short word makes a cut",
+    "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
+    "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
+                      "looking like itself (a transition goes with the behaviour it leads into)",
+    "travel_weight": "3 (a joint's worth): the pose leaves the root out, but a walk travels and turns where a punch "
+                     "stands; how fast the root goes over the floor and turns says so without saying where or which "
+                     "way",
+    "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back, measured "
+                  "on the clip itself; the key word's windows mix the transition letters into the cycle",
 }
 
 
@@ -228,4 +189,7 @@ def resolve_params(preset="default", **overrides):
         raise ParameterError(f"unknown parameter(s): {', '.join(unknown)}")
     params = dict(PRESETS[preset])
     params.update(overrides)
-    return {k: PARAMETERS[k][0](k, params[k]) for k in PARAMETERS}
+    out = {k: PARAMETERS[k][0](k, params[k]) for k in PARAMETERS}
+    if out["n_cuts"] and out["analysis"] != "kernel":
+        raise ParameterError("n_cuts needs analysis='kernel' (the paper's cut rule cannot be told a count)")
+    return out

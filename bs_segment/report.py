@@ -22,7 +22,7 @@ Fields (all always present)::
     segments        [{"start", "end" (inclusive), "behavior", "behavior_name", "word", "cycle_frames",
                       "cycle_seconds"}, ...]
     behaviors       [{"id", "name", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
-    timing_s        {"read"?, "features", "clustering" (with the string analysis), "second_look", ...}
+    timing_s        {"read"?, "features", "clustering" (with the Behavior String), "cuts" (and behaviours), "cycles"}
 
 Behaviours are named ``"Behaviour 1"``, ``"Behaviour 2"``, ... (id + 1, in order of first
 appearance); cluster letters appear only in the Behavior String, its runs and the words.

@@ -120,4 +120,4 @@ def test_progress_rises_to_one_through_every_stage():
     fractions = [f for f, _ in seen]
     assert fractions == sorted(fractions) and 0.0 <= fractions[0] and fractions[-1] == 1.0
     messages = {m for _, m in seen}
-    assert {"density", "nearest denser point", "second look", "done"} <= messages
+    assert {"density", "nearest denser point", "cuts", "cycles", "done"} <= messages

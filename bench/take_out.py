@@ -1,0 +1,131 @@
+"""Leave-one-take-out over the real takes: the headline of ``bench/accuracy.py``.
+
+For each real take, every value chosen from data is chosen on the *other* takes only, then
+the held take is scored:
+
+- ours (``default`` preset): the grid :data:`OUR_GRID` of ``cut_penalty``,
+  ``refine_seconds`` and ``travel_weight`` (``min_segment_seconds`` is the user's shortest
+  clip, 3 s, not searched); the fold keeps the setting with the best
+  micro F1 on the other takes (ties: the shipped default, then the first in grid order);
+- KernelCPD with a penalty: its penalty from :data:`KCPD_PENALTIES`, chosen the same way;
+- methods with nothing to choose (PCA, PPCA, our ``paper`` preset, KernelCPD and ours told
+  the true count) are scored as they are, on the same takes.
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import bs_segment as bs
+from bs_segment import evaluate
+from bs_segment.presets import PRESETS
+
+#: Our values searched on each fold (the shipped default is one of them).
+OUR_GRID = {
+    "cut_penalty": (0.53, 0.67, 0.8, 0.93, 1.07),
+    "refine_seconds": (0.25, 0.5, 1.0),
+    "travel_weight": (0.0, 1.0, 3.0, 9.0),
+}
+#: KernelCPD penalties searched on each fold (its documented fixed one, 10, among them).
+KCPD_PENALTIES = (5.0, 10.0, 20.0, 40.0)
+
+
+def f1(tp, rep, true):
+    return 2.0 * tp / (rep + true) if rep + true else 1.0
+
+
+def _micro(scores):
+    tp, rep, true = (sum(s[i] for s in scores) for i in range(3))
+    return tp, rep, true
+
+
+def _scored(cuts, trial):
+    conv = trial.cut_to_window_units
+    pr = evaluate.precision_recall([conv(c, trial.motion) for c in cuts], trial.windows)
+    return int(pr.tp), int(pr.n_reported), int(pr.n_true)
+
+
+def choose(grid_scores, train, prefer):
+    """The grid key with the best micro F1 over ``train`` (ties: ``prefer``, then grid order)."""
+    def key(g):
+        return (f1(*_micro([grid_scores[g][t] for t in train])), g == prefer)
+    return max(grid_scores, key=key)
+
+
+def our_grid():
+    names = list(OUR_GRID)
+    return [dict(zip(names, values)) for values in itertools.product(*OUR_GRID.values())]
+
+
+def _frozen(setting):
+    return tuple(sorted(setting.items()))
+
+
+def leave_one_take_out(trials, *, kcpd=None, log=lambda m: None):
+    """Run the folds; returns ``{"folds": [...], "micro": {...}}`` (see :func:`render`).
+
+    ``kcpd(trial, pen)`` gives KernelCPD's cuts with a penalty, or is None (no ruptures).
+    """
+    default = {k: PRESETS["default"][k] for k in OUR_GRID}
+    ours = {}
+    for setting in our_grid():
+        g = _frozen(setting)
+        ours[g] = {}
+        for t in trials:
+            # cycles do not move cuts: the search skips them
+            r = bs.segment(t.motion, preset="default", cycle_rule="windows", **setting)
+            ours[g][t.name] = _scored(r.cuts, t)
+        log(f"[take-out] {dict(g)}: " + " ".join(f"{n} {s[0]}/{s[1]}/{s[2]}" for n, s in ours[g].items()))
+    pens = {}
+    if kcpd is not None:
+        for pen in KCPD_PENALTIES:
+            pens[pen] = {t.name: _scored(kcpd(t, pen), t) for t in trials}
+    folds = []
+    for held in trials:
+        train = [t.name for t in trials if t is not held]
+        g = choose(ours, train, _frozen(default))
+        fold = {"held": held.name, "ours_choice": dict(g), "ours": ours[g][held.name],
+                "ours_train_f1": f1(*_micro([ours[g][t] for t in train]))}
+        if pens:
+            pen = choose(pens, train, 10.0)
+            fold["kcpd_choice"], fold["kcpd"] = pen, pens[pen][held.name]
+        folds.append(fold)
+    out = {"folds": folds, "micro": {"ours": _micro([f["ours"] for f in folds])}}
+    if pens:
+        out["micro"]["kcpd"] = _micro([f["kcpd"] for f in folds])
+    out["in_sample_default"] = {t.name: ours[_frozen(default)][t.name] for t in trials}
+    return out
+
+
+def render(result, fixed):
+    """Text table: per held take and micro, ours and the baselines. ``fixed`` maps a method's
+    title to ``{trial: (tp, rep, true)}`` for the methods with nothing to choose."""
+    from accuracy import table  # the bench's table layout
+
+    def cell(s):
+        return f"{s[0]}/{s[1]}/{s[2]}"
+
+    header = ["held take", "ours (chosen on the others)", "ours chose", "KernelCPD pen (chosen)"] + list(fixed)
+    rows = []
+    for f in result["folds"]:
+        c = f["ours_choice"]
+        chose = f"pen {c['cut_penalty']:g} s, refine {c['refine_seconds']:g} s, travel {c['travel_weight']:g}"
+        k = f"{cell(f['kcpd'])} (pen {f['kcpd_choice']:g})" if "kcpd" in f else "-"
+        rows.append([f["held"], cell(f["ours"]), chose, k] + [cell(v[f["held"]]) for v in fixed.values()])
+    rows.append([])
+
+    def prf(s):
+        tp, rep, true = s
+        p = tp / rep if rep else 0.0
+        r = tp / true if true else 0.0
+        return f"{cell(s)}  P {p:.2f} R {r:.2f} F1 {f1(*s):.2f}"
+
+    m = result["micro"]
+    rows.append(["micro", prf(m["ours"]), "", prf(m["kcpd"]) if "kcpd" in m else "-"]
+                + [prf(_micro(list(v.values()))) for v in fixed.values()])
+    text = table(rows, header, set())
+    ins = result["in_sample_default"]
+    return ("Leave-one-take-out over the real takes (correct/reported/true cuts; every value chosen from data is "
+            "chosen on the other takes, then the held take is scored)\n" + text
+            + "\nin-sample, the shipped default on every take (its values are the ones every fold chose or not): "
+            + prf(_micro(list(ins.values()))) + "  (" + ", ".join(f"{n} {cell(s)}" for n, s in ins.items()) + ")")

@@ -1,0 +1,277 @@
+"""Cuts by one criterion: the penalised kernel cost of a segmentation, minimised exactly.
+
+A clip is coded by how far its poses lie from the clip's own mean in a Gaussian-kernel
+feature space (the kernel change-point cost of Harchaoui & Cappé 2007, Arlot et al. 2019):
+
+    cost(s, e) = (e - s) - |sum_{s <= i < e} phi(x_i)|^2 / (e - s)
+
+which is zero for a clip that repeats one pose and grows with the clip's spread; two
+behaviours in one clip spread it more than each alone. A segmentation's cost is the sum
+of its clips' costs plus ``penalty`` for every cut, so a cut is made exactly where the
+clips it separates are coded better apart than together by more than the penalty. The
+optimum is found by dynamic programming over the analysis samples (pruned as in PELT,
+Killick et al. 2012, which keeps it exact); asked for ``n_cuts`` cuts, the DP keeps one
+row per cut count instead and returns the best segmentation with exactly that many.
+Every clip is at least ``min_size`` samples long.
+
+``phi`` is an explicit feature map of the kernel ``exp(-|a - b|^2 / h^2)`` (Nyström,
+Williams & Seeger 2001, on evenly spaced landmark samples), so each clip's cost comes from
+cumulative sums in O(landmarks) and no n x n matrix is held. Poses are standardised per
+joint (each joint's channels whitened together) and ``h^2`` is the median squared distance between poses (the usual median
+heuristic), so the criterion has no unit and no skeleton size in it: ``penalty`` is in
+samples of kernel cost, and the pipeline gives it in seconds.
+
+The same criterion groups the clips (:func:`group_clips`): two clips (or groups) are one
+behaviour when coding them together costs less than ``penalty`` more than coding them
+apart, the price of the cut that would have told them apart.
+
+Cuts found at the analysis rate are placed at the source rate by :func:`refine_cuts`: the
+clip before a cut ends with its last frame that still looks like it, and a transition
+between two behaviours goes with the one it leads into.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import ParameterError
+
+__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips", "refine_cuts"]
+
+#: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
+N_LANDMARKS = 256
+#: A joint's direction whose variance is below this share of its largest is noise (a hinge's
+#: rotation vector moves along one axis; the other two only carry rounding).
+RELATIVE_FLOOR = 1e-2
+#: A clip's reach: this share of its poses come back at least this near (refine_cuts).
+REACH_QUANTILE = 0.9
+#: Pairs of poses sampled for the median-distance bandwidth.
+_BANDWIDTH_SAMPLE = 2000
+
+
+def standardize(X, groups=None):
+    """Centred rows with each group of columns (a joint's channels) whitened by its own
+    covariance, so every direction a joint moves in weighs the same (per column: the
+    z-score). Whitening a joint as a whole, not per channel, keeps the distances when the
+    joint's rest frame turns its rotation vectors. Directions that never move are dropped."""
+    X = np.asarray(X, dtype=np.float64)
+    X = X - X.mean(axis=0)
+    groups = [[i] for i in range(X.shape[1])] if groups is None else groups
+    tiny = 1e-12 * max(float(np.abs(X).max()) if X.size else 0.0, 1.0)
+    parts = []
+    for g in groups:
+        w, V = np.linalg.eigh(np.atleast_2d(np.cov(X[:, g], rowvar=False, bias=True)))
+        keep = w > max(tiny * tiny, RELATIVE_FLOOR * w.max())
+        if keep.any():
+            parts.append(X[:, g] @ (V[:, keep] / np.sqrt(w[keep])))
+    return np.hstack(parts) if parts else X[:, :0]
+
+
+def _sq_dist(A, B):
+    return np.maximum((A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * A @ B.T, 0.0)
+
+
+def kernel_features(Z, *, n_landmarks=N_LANDMARKS):
+    """``(phi, h2)``: the Nyström feature map of the rows ``Z`` (see :func:`standardize`) for
+    the Gaussian kernel with the median-heuristic bandwidth ``h2``; ``phi @ phi.T``
+    approximates the kernel matrix (exactly, when every sample is a landmark)."""
+    Z = np.asarray(Z, dtype=np.float64)
+    n = Z.shape[0]
+    if Z.shape[1] == 0:
+        return np.zeros((n, 1)), 1.0
+    sample = Z[np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)]
+    d2 = _sq_dist(sample, sample)
+    h2 = float(np.median(d2[np.triu_indices(sample.shape[0], 1)])) if sample.shape[0] > 1 else 1.0
+    h2 = h2 if h2 > 0 else 1.0
+    L = Z[np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))]
+    Kmm = np.exp(-_sq_dist(L, L) / h2)
+    w, V = np.linalg.eigh(Kmm)
+    keep = w > 1e-8 * w.max()
+    W = V[:, keep] / np.sqrt(w[keep])
+    out = np.empty((n, int(keep.sum())))
+    for a in range(0, n, 4096):  # n x landmarks at a time, never n x n
+        out[a:a + 4096] = np.exp(-_sq_dist(Z[a:a + 4096], L) / h2) @ W
+    return out, h2
+
+
+class _Costs:
+    """cost(s, e) of every clip from cumulative sums of ``phi`` and ``|phi|^2``."""
+
+    def __init__(self, phi):
+        n = phi.shape[0]
+        self.S = np.zeros((n + 1, phi.shape[1]))
+        np.cumsum(phi, axis=0, out=self.S[1:])
+        self.q = np.zeros(n + 1)
+        np.cumsum(np.einsum("ij,ij->i", phi, phi), out=self.q[1:])
+
+    def __call__(self, starts, e):
+        """Costs of clips ``starts[k] .. e - 1``."""
+        d = self.S[e] - self.S[starts]
+        return (self.q[e] - self.q[starts]) - np.einsum("ij,ij->i", d, d) / (e - starts)
+
+
+def segment_costs(phi, bounds):
+    """Kernel cost of each clip ``bounds[k] .. bounds[k + 1] - 1``."""
+    c = _Costs(phi)
+    return [float(c(np.array([a]), b)[0]) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def _check(n, min_size):
+    if min_size < 1:
+        raise ParameterError(f"the shortest clip must be at least 1 sample, got {min_size}")
+
+
+def _trace(back, n):
+    cuts, e = [], n
+    while e > 0:
+        e = int(back[e])
+        if e > 0:
+            cuts.append(e)
+    return cuts[::-1]
+
+
+def penalized_cuts(phi, *, penalty, min_size):
+    """Cut samples minimising the summed clip costs plus ``penalty`` per cut (exact).
+
+    Every clip lasts ``min_size`` samples or more; a take shorter than two such clips has no
+    cut. Returns the samples where a new clip starts, sorted.
+    """
+    n = phi.shape[0]
+    _check(n, min_size)
+    if n < 2 * min_size:
+        return []
+    cost = _Costs(phi)
+    F = np.full(n + 1, np.inf)
+    F[0] = -penalty
+    back = np.zeros(n + 1, dtype=np.int64)
+    alive = np.zeros(0, dtype=np.int64)  # starts still worth trying (PELT)
+    for e in range(min_size, n + 1):
+        s_new = e - min_size
+        if np.isfinite(F[s_new]):
+            alive = np.append(alive, s_new)
+        if alive.size == 0:
+            continue
+        total = F[alive] + penalty + cost(alive, e)
+        k = int(np.argmin(total))
+        F[e], back[e] = total[k], alive[k]
+        # a start whose best cost already exceeds F[e] can never win later (the cost never
+        # grows by splitting a clip), so it is dropped; the pruning keeps the optimum
+        alive = alive[total - penalty <= F[e]]
+    return _trace(back, n)
+
+
+def cuts_for_count(phi, *, n_cuts, min_size):
+    """The ``n_cuts`` cut samples of least summed clip cost (exact DP, clips >= ``min_size``)."""
+    n = phi.shape[0]
+    _check(n, min_size)
+    if n_cuts < 0:
+        raise ParameterError(f"n_cuts must be >= 0, got {n_cuts}")
+    if n < (n_cuts + 1) * min_size:
+        raise ParameterError(f"{n_cuts} cuts need clips of {min_size} samples: the take has only {n} "
+                             f"(at most {n // min_size - 1} cuts)")
+    cost = _Costs(phi)
+    prev = np.full(n + 1, np.inf)
+    prev[0] = 0.0
+    backs = []
+    for j in range(1, n_cuts + 2):
+        cur = np.full(n + 1, np.inf)
+        back = np.zeros(n + 1, dtype=np.int64)
+        for e in range(j * min_size, n + 1):
+            starts = np.arange((j - 1) * min_size, e - min_size + 1)
+            starts = starts[np.isfinite(prev[starts])]
+            if starts.size == 0:
+                continue
+            total = prev[starts] + cost(starts, e)
+            k = int(np.argmin(total))
+            cur[e], back[e] = total[k], starts[k]
+        backs.append(back)
+        prev = cur
+    cuts, e = [], n
+    for back in reversed(backs):
+        e = int(back[e])
+        if e > 0:
+            cuts.append(e)
+    return cuts[::-1]
+
+
+def group_clips(phi, bounds, *, penalty):
+    """Behaviour id of each clip ``bounds[k] .. bounds[k + 1] - 1``: groups are merged while
+    the cheapest merge costs less than ``penalty`` (coding two groups as one is then cheaper
+    than the cut between them). Ids count 0, 1, ... in order of first appearance."""
+    sums = [phi[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])]
+    sq = [float(np.einsum("ij,ij->", phi[a:b], phi[a:b])) for a, b in zip(bounds[:-1], bounds[1:])]
+    sizes = [b - a for a, b in zip(bounds[:-1], bounds[1:])]
+    groups = [[k] for k in range(len(sizes))]
+
+    def cost(g):
+        s = sum(sums[k] for k in g)
+        m = sum(sizes[k] for k in g)
+        return sum(sq[k] for k in g) - float(s @ s) / m
+
+    costs = [cost(g) for g in groups]
+    while len(groups) > 1:
+        best, pair = None, None
+        for i in range(len(groups)):
+            for j in range(i + 1, len(groups)):
+                extra = cost(groups[i] + groups[j]) - costs[i] - costs[j]
+                if best is None or extra < best:
+                    best, pair = extra, (i, j)
+        if best >= penalty:
+            break
+        i, j = pair
+        groups[i] = sorted(groups[i] + groups[j])
+        costs[i] = cost(groups[i])
+        del groups[j], costs[j]
+    ids = np.empty(len(sizes), dtype=np.int64)
+    for g in sorted(groups, key=min):
+        ids[g] = sorted(groups, key=min).index(g)
+    return [int(i) for i in ids]
+
+
+def refine_cuts(Z, cuts, *, window, core_frames, min_size, gap, step=1):
+    """Each cut (source rows of ``Z``) moved within ``window`` rows to where the clip before
+    it stops: where its frames stop lying as close to that clip's own poses as the clip's
+    poses lie to each other a cycle apart.
+
+    The clip's own poses are its ``core_frames`` rows before the window (every ``step``-th);
+    its *reach* is the :data:`REACH_QUANTILE` of each core pose's distance to the nearest core
+    pose at least ``gap`` rows away (a cyclic or held clip comes back near its poses). A
+    frame of the window nearer the core than that is the clip's own; the cut goes where the
+    fewest frames are on the wrong side: own frames after it, foreign frames before it.
+    Frames that are neither clip's (a transition) go to the next clip: a behaviour ends
+    with its last frame that still looks like it. Every clip keeps ``min_size`` rows.
+    """
+    from .density_peaks import nearest_distances
+
+    Z = np.asarray(Z, dtype=np.float64)
+    n = Z.shape[0]
+    bounds = [0] + list(cuts) + [n]
+    out = []
+    for k, c in enumerate(cuts):
+        s, e = (out[-1] if out else 0), bounds[k + 2]
+        w = min(window, (c - s) // 2, (e - c) // 2)
+        lo, hi = c - w, c + w
+        core = Z[max(s, lo - core_frames):lo:step]
+        far = max(1, int(np.ceil(gap / step)))
+        if w < 1 or core.shape[0] <= 2 * far:
+            out.append(c)
+            continue
+        d = np.sqrt(np.maximum(((core[:, None, :] - core[None, :, :]) ** 2).sum(-1), 0.0)) if core.shape[0] <= 512 \
+            else None
+        if d is None:  # a long core: every 4th core pose's reach
+            sub = core[::4]
+            d = np.sqrt(_sq_dist(sub, core))
+            apart = np.abs(4 * np.arange(sub.shape[0])[:, None] - np.arange(core.shape[0])[None, :]) < far
+        else:
+            apart = np.abs(np.arange(core.shape[0])[:, None] - np.arange(core.shape[0])[None, :]) < far
+        d[apart] = np.inf
+        reach = float(np.quantile(d.min(axis=1), REACH_QUANTILE))
+        q = Z[lo:hi]
+        foreign = (nearest_distances(q, np.zeros(len(q)), core, np.zeros(len(core)), alpha=1.0, beta=0.0)
+                   > reach).astype(float)
+        # a cut at lo + t: rows lo .. lo + t - 1 stay with the clip before, the rest go after
+        wrong = np.r_[0.0, np.cumsum(foreign)] + np.r_[np.cumsum((1.0 - foreign)[::-1])[::-1], 0.0]
+        at = lo + np.arange(wrong.size)
+        wrong[(at - s < min_size) | (e - at < min_size)] = np.inf
+        out.append(int(at[np.argmin(wrong)]) if np.isfinite(wrong).any() else c)
+    return out

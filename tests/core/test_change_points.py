@@ -1,0 +1,142 @@
+"""The cut criterion (``bs_segment/change_points.py``) on small cases with a known optimum."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+import bs_segment as bs
+from bs_segment.change_points import (cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts,
+                                      segment_costs, standardize)
+from bs_segment.features import travel_features
+from bs_segment.errors import ParameterError
+
+
+def _blocks(lengths, seed=0, noise=0.05):
+    """Rows that stay near one pose per block: block k near pose k."""
+    rng = np.random.default_rng(seed)
+    poses = rng.normal(size=(len(lengths), 6)) * 3
+    return np.vstack([p + noise * rng.normal(size=(n, 6)) for p, n in zip(poses, lengths)])
+
+
+def _brute_force(phi, *, penalty, min_size):
+    """Every segmentation with clips >= min_size, scored by the same cost."""
+    n = phi.shape[0]
+    best = (np.inf, None)
+    for k in range(n // min_size):
+        for cuts in itertools.combinations(range(min_size, n - min_size + 1), k):
+            b = [0, *cuts, n]
+            if any(y - x < min_size for x, y in zip(b[:-1], b[1:])):
+                continue
+            total = sum(segment_costs(phi, b)) + penalty * k
+            if total < best[0] - 1e-9:
+                best = (total, list(cuts))
+    return best[1]
+
+
+def test_piecewise_constant_poses_are_cut_at_their_steps():
+    phi, _ = kernel_features(_blocks([30, 25, 40]))
+    assert penalized_cuts(phi, penalty=2.0, min_size=5) == [30, 55]
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("penalty", [0.5, 2.0, 6.0])
+def test_the_pruned_search_finds_the_exact_optimum(seed, penalty):
+    rng = np.random.default_rng(seed)
+    X = np.cumsum(rng.normal(size=(22, 3)), axis=0)  # a random walk: many near-optimal cuts
+    phi, _ = kernel_features(X)
+    assert penalized_cuts(phi, penalty=penalty, min_size=3) == _brute_force(phi, penalty=penalty, min_size=3)
+
+
+def test_a_higher_penalty_never_gives_more_cuts():
+    rng = np.random.default_rng(5)
+    phi, _ = kernel_features(np.cumsum(rng.normal(size=(200, 4)), axis=0))
+    counts = [len(penalized_cuts(phi, penalty=p, min_size=5)) for p in (0.5, 1, 2, 4, 8, 16)]
+    assert counts == sorted(counts, reverse=True) and counts[0] > counts[-1]
+
+
+def test_n_cuts_is_honoured_and_is_the_best_with_that_many():
+    X = _blocks([30, 25, 40, 20])
+    phi, _ = kernel_features(X)
+    assert cuts_for_count(phi, n_cuts=3, min_size=5) == [30, 55, 95]
+    two = cuts_for_count(phi, n_cuts=2, min_size=5)
+    assert len(two) == 2
+    best = min(itertools.combinations([30, 55, 95], 2), key=lambda c: sum(segment_costs(phi, [0, *c, 115])))
+    assert sum(segment_costs(phi, [0, *two, 115])) <= sum(segment_costs(phi, [0, *best, 115])) + 1e-9
+    with pytest.raises(ParameterError, match="at most"):
+        cuts_for_count(phi, n_cuts=30, min_size=5)
+
+
+def test_the_shortest_clip_is_honoured():
+    X = _blocks([30, 4, 30])  # a 4-row blip between two long poses
+    phi, _ = kernel_features(X)
+    assert penalized_cuts(phi, penalty=0.5, min_size=2) == [30, 34]
+    cuts = penalized_cuts(phi, penalty=0.5, min_size=10)
+    assert all(b - a >= 10 for a, b in zip([0, *cuts], [*cuts, 64]))
+
+
+def test_clips_coded_better_together_are_one_behaviour():
+    rng = np.random.default_rng(0)
+    a, b = rng.normal(size=6) * 3, rng.normal(size=6) * 3
+    X = np.vstack([a + 0.05 * rng.normal(size=(30, 6)), b + 0.05 * rng.normal(size=(30, 6)),
+                   a + 0.05 * rng.normal(size=(30, 6))])
+    phi, _ = kernel_features(X)
+    assert group_clips(phi, [0, 30, 60, 90], penalty=2.0) == [0, 1, 0]
+    # a merge that costs more than the penalty is not made
+    assert group_clips(phi, [0, 30, 60, 90], penalty=1e-6) == [0, 1, 2]
+
+
+def test_refinement_puts_a_coarse_cut_on_the_source_frame():
+    X = _blocks([400, 400])
+    assert refine_cuts(X, [392], window=60, core_frames=300, min_size=50, gap=10, step=8) == [400]
+    assert refine_cuts(X, [408], window=60, core_frames=300, min_size=50, gap=10, step=8) == [400]
+
+
+def test_a_transition_goes_with_the_behaviour_it_leads_into():
+    rng = np.random.default_rng(1)
+    a, b = np.zeros(6), np.full(6, 4.0)
+    ramp = np.linspace(0, 1, 40)[:, None] * (b - a) + a        # 40 rows moving from pose a to pose b
+    X = np.vstack([a + 0.05 * rng.normal(size=(300, 6)), ramp, b + 0.05 * rng.normal(size=(300, 6))])
+    # the symmetric midpoint would be 320; the clip before ends where it stops looking like itself
+    assert refine_cuts(X, [320], window=60, core_frames=200, min_size=50, gap=10, step=4)[0] <= 302
+
+
+def test_standardize_keeps_distances_when_a_joint_is_turned():
+    rng = np.random.default_rng(2)
+    X = rng.normal(size=(200, 6)) * [3, 1, 0.5, 2, 2, 0.1]
+    Q, _ = np.linalg.qr(rng.normal(size=(3, 3)))               # a rest frame turned for joint 1
+    Y = np.hstack([X[:, :3] @ Q.T, X[:, 3:]])
+    groups = [[0, 1, 2], [3, 4, 5]]
+    dx = np.linalg.norm(standardize(X, groups)[:, None] - standardize(X, groups)[None], axis=-1)
+    dy = np.linalg.norm(standardize(Y, groups)[:, None] - standardize(Y, groups)[None], axis=-1)
+    assert np.allclose(dx, dy)
+
+
+def test_the_pipeline_is_told_the_count_and_the_shortest_clip():
+    motion, truth = bs.make_synthetic_take(seed=0)
+    r = bs.segment(motion, n_cuts=2)
+    assert len(r.cuts) == 2
+    r = bs.segment(motion, min_segment_seconds=12.0)
+    assert all(s.length >= 12.0 * motion.fps for s in r.segments)
+    with pytest.raises(ParameterError):
+        bs.segment(motion, preset="paper", n_cuts=2)
+
+
+def test_given_cuts_are_kept_and_clips_grouped():
+    motion, truth = bs.make_synthetic_take(seed=0, sequence=[0, 1, 0])
+    r = bs.segment(motion, cuts=truth.cuts)
+    assert r.cuts == list(truth.cuts)
+    assert [s.behavior for s in r.segments] == [0, 1, 0]
+    for bad in ([0], [motion.n_frames], [500, 400], [1.5]):
+        with pytest.raises(ParameterError):
+            bs.segment(motion, cuts=bad)
+
+
+def test_travel_is_the_roots_speed_over_the_floor_and_its_turn_rate():
+    motion, _truth = bs.synthetic.make_turn_take(seed=0)
+    T = travel_features(motion)
+    assert T.shape == (motion.n_frames, 2) and (T >= 0).all()
+    walking, turning = T[: int(2 * motion.fps)], T[:, 1].max()
+    assert walking[:, 0].mean() > 0.1 and turning > 30.0      # it travels, and somewhere it turns round
+    still, _ = bs.make_synthetic_take(seed=0)                 # a root that stays put: nothing travels
+    assert travel_features(still) is None
