@@ -234,8 +234,9 @@ def refine_cuts(Z, cuts, *, window, core_frames, min_size, gap, step=1):
     poses lie to each other a cycle apart.
 
     The clip's own poses are its ``core_frames`` rows before the window (every ``step``-th);
-    its *reach* is the :data:`REACH_QUANTILE` of each core pose's distance to the nearest core
-    pose at least ``gap`` rows away (a cyclic or held clip comes back near its poses). A
+    its *reach* is the :data:`REACH_QUANTILE` of the distance from its frames to the nearest
+    of those poses at least ``gap`` rows away (a cyclic or held clip comes back near its
+    poses). A
     frame of the window nearer the core than that is the clip's own; the cut goes where the
     fewest frames are on the wrong side: own frames after it, foreign frames before it.
     Frames that are neither clip's (a transition) go to the next clip: a behaviour ends
@@ -251,21 +252,21 @@ def refine_cuts(Z, cuts, *, window, core_frames, min_size, gap, step=1):
         s, e = (out[-1] if out else 0), bounds[k + 2]
         w = min(window, (c - s) // 2, (e - c) // 2)
         lo, hi = c - w, c + w
-        core = Z[max(s, lo - core_frames):lo:step]
-        far = max(1, int(np.ceil(gap / step)))
-        if w < 1 or core.shape[0] <= 2 * far:
+        rows = np.arange(max(s, lo - core_frames), lo, step)
+        if w < 1 or rows.size < 3:
             out.append(c)
             continue
-        d = np.sqrt(np.maximum(((core[:, None, :] - core[None, :, :]) ** 2).sum(-1), 0.0)) if core.shape[0] <= 512 \
-            else None
-        if d is None:  # a long core: every 4th core pose's reach
-            sub = core[::4]
-            d = np.sqrt(_sq_dist(sub, core))
-            apart = np.abs(4 * np.arange(sub.shape[0])[:, None] - np.arange(core.shape[0])[None, :]) < far
-        else:
-            apart = np.abs(np.arange(core.shape[0])[:, None] - np.arange(core.shape[0])[None, :]) < far
-        d[apart] = np.inf
-        reach = float(np.quantile(d.min(axis=1), REACH_QUANTILE))
+        core = Z[rows]
+        # the reach is measured as the window is: from frames between the core's samples
+        # (a core sample would find itself among them) to core samples a cycle away
+        probe = np.minimum(rows[::max(1, rows.size // 256)] + step // 2, lo - 1)
+        d = np.sqrt(_sq_dist(Z[probe], core))
+        d[np.abs(probe[:, None] - rows[None, :]) < gap] = np.inf
+        near = d.min(axis=1)
+        if not np.isfinite(near).any():
+            out.append(c)
+            continue
+        reach = float(np.quantile(near[np.isfinite(near)], REACH_QUANTILE))
         q = Z[lo:hi]
         foreign = (nearest_distances(q, np.zeros(len(q)), core, np.zeros(len(core)), alpha=1.0, beta=0.0)
                    > reach).astype(float)
