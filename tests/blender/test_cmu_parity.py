@@ -175,11 +175,12 @@ def test_paper_preset_cuts_stay_close(fresh, ia, cmu, take):
 
 
 def test_default_preset_on_a_30_fps_import(fresh, ia, cmu):
-    """Imported every 4th frame (30 fps), 86_09 is analysed at its own 30 fps on the very samples
-    the core takes from the 120 fps file when told to analyse at 30 fps, so the cuts are the
-    file's, to within one imported frame (4 file frames)."""
+    """Imported every 4th frame (30 fps), 86_09 is analysed at 15 fps on the very samples the
+    core takes from the 120 fps file, so the cuts are found at the same samples; each is then
+    placed at its source's own rate (every file frame, every 4th for the import), so they
+    agree to within two imported frames (8 file frames)."""
     bpy = fresh
-    want, _result, motion = file_result(cmu, "86_09", "default", analysis_fps=30.0)
+    want, _result, motion = file_result(cmu, "86_09", "default")
     ia.import_asf_amc(bpy.context, str(cmu / "86.asf"), str(cmu / "86_09.amc"), step=4)
     obj = bpy.context.view_layer.objects.active
     bpy.context.scene.bs_segment.preset = "default"
@@ -190,4 +191,4 @@ def test_default_preset_on_a_30_fps_import(fresh, ia, cmu):
     got = [4 * (f - summary["frame_start"]) + motion.frame_start for f in summary["cuts"]]
     print(f"\n86_09 default at 30 fps: file cuts {want}, Blender cuts (as AMC frames) {got}")
     assert len(got) == len(want)
-    assert max((abs(a - b) for a, b in zip(got, want)), default=0) <= 4
+    assert max((abs(a - b) for a, b in zip(got, want)), default=0) <= 8
