@@ -173,6 +173,11 @@ def _kernel_segments(motion, X, step, p, labels, stretches, given=None, *, group
     else:
         min_size = max(1, int(np.ceil(min_rows / step)))
         if p["n_cuts"]:
+            most = phi.shape[0] // min_size - 1
+            if p["n_cuts"] > most:
+                raise ParameterError(f"n_cuts={p['n_cuts']} needs {p['n_cuts'] + 1} clips of at least "
+                                     f"{p['min_segment_seconds']:g} s (min_segment_seconds): the take lasts "
+                                     f"{n / fps:.1f} s, room for at most {max(most, 0)} cuts")
             coarse = cuts_for_count(phi, n_cuts=p["n_cuts"], min_size=min_size)
         else:
             coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size)
