@@ -300,7 +300,7 @@ def main(argv=None):
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
-            raise _UsageError("choose a command: segment, evaluate, library or demo (see --help)")
+            raise _UsageError("choose a command: segment, evaluate, library or demo")
         status = args.func(args)
         sys.stdout.flush()          # a closed pipe shows here, not at exit
         return status

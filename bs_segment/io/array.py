@@ -25,6 +25,12 @@ MAX_NPY_BYTES = 1 << 32
 def _npy_header(fh, path):
     """(shape, dtype) from the .npy header, before any data is read."""
     fmt = np.lib.format
+    head = fh.read(len(fmt.MAGIC_PREFIX))
+    if not head:
+        raise MotionFileError(path, "empty file")
+    if head != fmt.MAGIC_PREFIX:
+        raise MotionFileError(path, "not a .npy array (no .npy header)")
+    fh.seek(0)
     try:
         version = fmt.read_magic(fh)
         header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
