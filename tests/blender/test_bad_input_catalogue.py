@@ -361,29 +361,30 @@ def _read_only(folder, name):
 
 BATCH = [
     ("save-as-missing-folder", ["--json", "r.json", "--save-as", "no/such/out.blend"], None,
-     "--save-as no/such/out.blend: the folder"),
-    ("json-is-directory", ["--json", "sub"], lambda f: (f / "sub").mkdir(), "--json sub is a directory"),
-    ("json-is-the-blend", ["--json", "scene.blend"], None, "--json scene.blend is the input file"),
+     "--save-as no/such/out.blend: the folder {folder}/no/such does not exist"),
+    ("json-is-directory", ["--json", "sub"], lambda f: (f / "sub").mkdir(), "--json sub is a directory: give a file name"),
+    ("json-is-the-blend", ["--json", "scene.blend"], None, "--json scene.blend is the input file scene.blend: refusing to write over it"),
     ("json-is-the-backup", ["--json", "scene.blend1", "--save"], None,
-     "--json scene.blend1 is the file the save writes"),
+     "--json scene.blend1 is the file the save writes ({folder}/scene.blend1)"),
     ("json-is-the-save-as", ["--json", "copy.blend", "--save-as", "copy.blend"], None,
-     "--json copy.blend is the file the save writes"),
+     "--json copy.blend is the file the save writes (copy.blend)"),
     ("json-read-only", ["--json", "old.json"], lambda f: _read_only(f, "old.json"),
      "--json old.json is read-only: refusing to replace it"),
-    ("json-dev-full", ["--json", "/dev/full"], None, "--json /dev/full is a device"),
-    ("json-fifo", ["--json", "pipe.json"], lambda f: os.mkfifo(f / "pipe.json"), "--json pipe.json is a FIFO"),
+    ("json-dev-full", ["--json", "/dev/full"], None, "--json /dev/full is a device, not a regular file: refusing to write there"),
+    ("json-fifo", ["--json", "pipe.json"], lambda f: os.mkfifo(f / "pipe.json"), "--json pipe.json is a FIFO, not a regular file: refusing to write there"),
     ("save-read-only-blend", ["--save"], lambda f: _read_only(f, "scene.blend"),
-     "is read-only: refusing to replace it"),
-    ("save-as-directory", ["--save-as", "sub"], lambda f: (f / "sub").mkdir(), "--save-as sub is a directory"),
+     "--save {folder}/scene.blend is read-only: refusing to replace it"),
+    ("save-as-directory", ["--save-as", "sub"], lambda f: (f / "sub").mkdir(), "--save-as sub is a directory: give a file name"),
     ("import-step-0", ["--import-step", "0"], None, "--import-step must be a whole number of frames >= 1, got 0"),
-    ("import-scale-inf", ["--import-scale", "inf"], None, "--import-scale must be a finite multiplier"),
-    ("import-scale-negative", ["--import-scale", "-1"], None, "--import-scale must be a finite multiplier"),
+    ("import-scale-inf", ["--import-scale", "inf"], None, "--import-scale must be a finite multiplier in (0, 1e6], got inf"),
+    ("import-scale-negative", ["--import-scale", "-1"], None,
+     "--import-scale must be a finite multiplier in (0, 1e6], got -1"),
     ("analysis-fps-half", ["--analysis-fps", "0.5", "--json", "r.json", "--save"], None,
      "Rig: analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
     ("analysis-fps-inf", ["--analysis-fps", "inf", "--json", "r.json"], None,
-     "analysis_fps must be a finite number in frames per second, got inf"),
-    ("alpha-inf", ["--alpha", "inf", "--json", "r.json"], None, "alpha must be a finite number, got inf"),
-    ("theta-nan", ["--theta", "nan", "--json", "r.json"], None, "theta must be a finite number, got nan"),
+     "Rig: analysis_fps must be a finite number in frames per second, got inf"),
+    ("alpha-inf", ["--alpha", "inf", "--json", "r.json"], None, "Rig: alpha must be a finite number, got inf"),
+    ("theta-nan", ["--theta", "nan", "--json", "r.json"], None, "Rig: theta must be a finite number, got nan"),
     ("dry-run-and-save", ["--dry-run", "--save"], None, "--save and --dry-run exclude each other"),
 ]
 
@@ -397,8 +398,8 @@ def test_batch_bad_input_exit_2_one_line_nothing_written(ext, blend_folder, monk
     out, err = io.StringIO(), io.StringIO()
     status = ext.operators.batch.run_batch(["scene.blend", *args], out=out, err=err)
     lines = err.getvalue().strip().splitlines()
-    assert status == 2 and len(lines) == 1, err.getvalue()
-    assert lines[0].startswith("bs_segment: error: ") and message in lines[0], lines[0]
+    assert status == 2
+    assert lines == ["bs_segment: error: " + message.format(folder=blend_folder)], err.getvalue()
     assert _folder_state(blend_folder) == before
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
 
