@@ -329,11 +329,15 @@ def has_record(obj):
 # -- removing --------------------------------------------------------------------------------------
 
 def _remove_markers(collection, recorded, kind, removal, where=""):
+    """Remove the recorded markers; a recorded one found under its name at another frame was
+    moved by hand: it is left and counted (a deleted one is simply gone)."""
     found, missing = _take(collection, recorded)
     for m in found:
         collection.remove(m)
-    if missing:
-        removal.left.append(f"{len(missing)} {kind}{'s' if len(missing) != 1 else ''}{where} moved, renamed or deleted")
+    names = {n for n, _f in missing}
+    moved = sum(1 for m in collection if m.name in names)
+    if moved:
+        removal.left.append(f"{moved} {kind}{'s' if moved != 1 else ''}{where} moved by hand")
     return len(found)
 
 

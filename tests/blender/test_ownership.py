@@ -80,7 +80,7 @@ def test_moved_marker_and_edited_track_are_left_and_reported(fresh, ext, motion)
     assert [m.name for m in scene.timeline_markers] == [moved.name]
     assert [t.name for t in obj.animation_data.nla_tracks] == ["Behaviour 2"]
     assert removal.left == ["NLA track 'Behaviour 2' (its strips were edited)",
-                            "1 timeline marker in 'Scene' moved, renamed or deleted"]
+                            "1 timeline marker in 'Scene' moved by hand"]
     assert "left (changed by hand)" in removal.notes()[0]
 
 
