@@ -1,6 +1,6 @@
 """Behavior String core: segment motion capture into behaviours (numpy only, no Blender).
 
-Implements Zhang et al.'s "Behavior String" method: density-peaks clustering of frames,
+Implements the "Behavior String" method of Wei, Liu and Xing: density-peaks clustering of frames,
 a run-length letter string, key words, cut points and cycles. See docs/core-api.md.
 
 >>> import bs_segment as bs

@@ -13,7 +13,14 @@ import threading
 from .pipeline import SegmentFailed, finish, prepare, run_core
 from .read_action import ReadError, find_source
 
-__all__ = ["Cancelled", "SegmentJob"]
+__all__ = ["Cancelled", "SegmentJob", "running"]
+
+_RUNNING = []          # jobs started and not yet finished or cancelled (main thread only)
+
+
+def running(obj_name=None):
+    """The running jobs (of the armature named ``obj_name``, when given)."""
+    return [j for j in _RUNNING if obj_name is None or j.obj_name == obj_name]
 
 
 class Cancelled(Exception):
@@ -65,6 +72,8 @@ class SegmentJob:
     # main thread ---------------------------------------------------------------------------
     def start(self):
         self.state = "running"
+        self.stage = "pose features"
+        _RUNNING.append(self)
         self._thread = threading.Thread(target=self._work, name="bs_segment", daemon=True)
         self._thread.start()
         return self
@@ -75,7 +84,12 @@ class SegmentJob:
             self._thread.join(timeout)
             if self._thread.is_alive():
                 return "running"
+        self._forget()
         return self.state
+
+    def _forget(self):
+        if self in _RUNNING:
+            _RUNNING.remove(self)
 
     def cancel(self):
         """Stop the worker (waits for it); nothing is written. Returns the final state."""
@@ -85,7 +99,12 @@ class SegmentJob:
         if self.state in ("running", "done"):
             self.state = "cancelled"
         self._result = None
+        self._forget()
         return self.state
+
+    def short_status(self):
+        """Percentage and stage, for a panel."""
+        return f"{int(round(100 * self.fraction))}% {self.stage} (Esc cancels)"
 
     def status(self):
         """One line for the status bar: percentage and stage."""

@@ -10,7 +10,7 @@ the batch command, redo) it blocks, through the same functions.
 import bpy
 
 from . import compat, output
-from .job import SegmentJob
+from .job import SegmentJob, running
 from .pipeline import SegmentFailed, segment_object
 
 #: Seconds between two looks at the worker (status bar refresh).
@@ -32,6 +32,9 @@ def _armature_poll(cls, context):
         return False
     if adt.use_tweak_mode:
         cls.poll_message_set("Exit NLA tweak mode first")
+        return False
+    if running(obj.name):
+        cls.poll_message_set("Segmenting already: wait, or press Esc to cancel")
         return False
     return True
 
@@ -70,7 +73,7 @@ class ModalSegment:
 
     def start_job(self, context, make_job):
         """``invoke`` of a modal segmentation: ``make_job()`` gives the :class:`SegmentJob`."""
-        if context.window is None or bpy.app.background:
+        if context.window is None:              # background, or called without a window: block
             return self.execute(context)
         try:
             self._job = make_job()
@@ -158,6 +161,11 @@ class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
                 return {'CANCELLED'}
         self.report({'WARNING'} if outcome.notes() else {'INFO'}, outcome.message())
         return {'FINISHED'}
+
+    def invoke(self, context, _event):
+        return self.start_job(context, lambda: SegmentJob(context.active_object, context.scene,
+                                                          context.scene.bs_segment.core_params()))
+
 
 class BSSEG_OT_clear_segmentation(bpy.types.Operator):
     """Remove the markers, NLA tracks and stored results this extension wrote for the active armature"""

@@ -10,6 +10,12 @@ import re
 import bpy
 
 from ..operators import output, stored
+from ..operators.job import running
+
+
+def output_jobs(obj):
+    """The segmentations running for ``obj`` (shown with their progress)."""
+    return running(obj.name) if obj is not None else []
 
 #: A run of the Behavior String: a cluster letter and its length in frames.
 _RUN = re.compile(r"[A-Za-z]\d+")
@@ -56,16 +62,15 @@ class BSSEG_UL_clips(bpy.types.UIList):
     bl_idname = "BSSEG_UL_clips"
 
     def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_prop, _index=0, _flt_flag=0):
-        row = layout.row(align=True)
-        row.prop(item, "name", text="", emboss=False, icon='NLA')
-        sub = row.row(align=True)
-        sub.alignment = 'RIGHT'
-        sub.label(text=f"{item.start}-{item.end}")
-        sub.label(text=f"{item.seconds:.1f} s")
-        sub.label(text=f"cycle {item.cycle_frames:.0f}" if item.cycle_frames else "no cycle")
-        obj = _data
-        solo = output.is_previewed(obj, item.number)
-        op = sub.operator("bsseg.preview_behavior", text="", icon='SOLO_ON' if solo else 'SOLO_OFF', emboss=False)
+        split = layout.split(factor=0.42, align=True)
+        split.prop(item, "name", text="", emboss=False)
+        row = split.row(align=True)
+        row.alignment = 'RIGHT'
+        row.label(text=f"{item.start}-{item.end}")
+        row.label(text=f"{item.seconds:.1f}s")
+        row.label(text=f"{item.cycle_frames:.0f}" if item.cycle_frames else "-")
+        solo = output.is_previewed(_data, item.number)
+        op = row.operator("bsseg.preview_behavior", text="", icon='SOLO_ON' if solo else 'SOLO_OFF', emboss=False)
         op.number = item.number
 
 
@@ -90,6 +95,8 @@ class _BehaviorPanel:
         layout.prop(settings, "min_segment_seconds")
         layout.prop(settings, "bones")
         layout.separator()
+        for job in output_jobs(obj):
+            layout.label(text=job.short_status(), icon='SORTTIME')
         layout.operator("bsseg.segment_action", icon='SEQ_STRIP_DUPLICATE')
         layout.operator("bsseg.clear_segmentation", icon='X')
 
@@ -124,6 +131,7 @@ class _BehaviorPanel:
         layout.label(text=f"{n_beh} behaviour{'s' if n_beh != 1 else ''}, {n_cuts} cut{'s' if n_cuts != 1 else ''}, "
                           f"frames {summary['frame_start']}-{summary['frame_end']} at {fps:g} fps")
         if getattr(obj, "bs_segment_clips", None) is not None and len(obj.bs_segment_clips):
+            layout.label(text="Clip: behaviour, frames, length, cycle")
             layout.template_list("BSSEG_UL_clips", "", obj, "bs_segment_clips", obj, "bs_segment_clip_index",
                                  rows=min(8, max(3, len(obj.bs_segment_clips))))
         else:

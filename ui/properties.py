@@ -76,7 +76,7 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         update=_on_analysis_fps,
     )
     neighbor_share: FloatProperty(
-        name="Neighbourhood Size",
+        name="Pose Radius",
         description="How close two poses must be to count as neighbours, as the share of all pose pairs "
                     "that are that close (the paper's d_c rule); larger = fewer, broader pose groups",
         default=1.0, min=0.01, max=49.9, subtype='PERCENTAGE',

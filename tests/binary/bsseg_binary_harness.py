@@ -123,6 +123,38 @@ class RealBlender:
                                   stdin=subprocess.DEVNULL, check=False)
         return Result(args, proc.returncode, proc.stdout, proc.stderr)
 
+    # -- a real window (Xvfb) ------------------------------------------------------------------
+    GUI_TOOLS = ("usr/bin/Xvfb", "usr/bin/import", "usr/bin/convert")
+
+    def gui_missing(self) -> str | None:
+        """Why a windowed run is impossible here (None: Xvfb and ImageMagick are there)."""
+        base = self.root if self.mode == "chroot" else Path("/")
+        missing = [t for t in self.GUI_TOOLS if not os.path.lexists(base / t)]   # links into the root
+        if missing:
+            return (f"no {', '.join('/' + m for m in missing)}{' in ' + str(self.root) if self.root else ''} "
+                    "(Debian's xvfb and imagemagick: scripts/setup_blender_binary.sh installs them)")
+        return None
+
+    def run_windowed(self, args: list[str], *, profile: Path, size=(1600, 900), display: int = 0) -> Result:
+        """`blender ARGS` with a window: an Xvfb server (software OpenGL) started for the run."""
+        display = display or 90 + os.getpid() % 9
+        w, h = size
+        script = ('Xvfb :$D -screen 0 ${W}x${H}x24 -nolisten tcp >"$HOME/xvfb.log" 2>&1 & xpid=$!; '
+                  'i=0; while [ ! -e /tmp/.X11-unix/X$D ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i+1)); done; '
+                  'DISPLAY=:$D blender "$@"; rc=$?; kill $xpid 2>/dev/null; wait $xpid 2>/dev/null; exit $rc')
+        env = {"PATH": "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin", "HOME": self.inner(profile),
+               "LANG": "C.UTF-8", "TMPDIR": self.inner(profile), "BLENDER_USER_RESOURCES": self.inner(profile / "resources"),
+               "D": str(display), "W": str(w), "H": str(h), "LIBGL_ALWAYS_SOFTWARE": "1"}
+        if self.mode == "chroot":
+            cmd = ["chroot", str(self.root), "/usr/bin/env", "-i", *[f"{k}={v}" for k, v in env.items()],
+                   "sh", "-c", script, "blender-window", *args]
+            proc = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT_S,
+                                  stdin=subprocess.DEVNULL, check=False)
+        else:
+            proc = subprocess.run(["sh", "-c", script, "blender-window", *args], capture_output=True, text=True,
+                                  env=env, timeout=RUN_TIMEOUT_S, stdin=subprocess.DEVNULL, check=False)
+        return Result(args, proc.returncode, proc.stdout, proc.stderr)
+
     def python(self, script: Path, script_args: list[str], *, profile: Path, blend: Path | None = None,
                extension: bool = False) -> Result:
         """`blender -b --factory-startup [--addons EXT] [BLEND] --python SCRIPT -- ARGS`."""

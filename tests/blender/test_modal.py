@@ -181,3 +181,69 @@ def test_modal_handler_escape_cancels_and_changes_nothing(fresh, truth_take, job
     assert op.modal(bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
     assert op._job.state == "cancelled" and "nothing changed" in op.reports[-1][1]
     assert su.snapshot(bpy) == before
+
+
+class _FakeWindowManager:
+    def __init__(self):
+        self.handlers, self.timers = [], []
+
+    def event_timer_add(self, seconds, window=None):
+        self.timers.append(seconds)
+        return object()
+
+    def event_timer_remove(self, timer):
+        self.timers.pop()
+
+    def modal_handler_add(self, op):
+        self.handlers.append(op)
+
+    def progress_begin(self, *_a):
+        pass
+
+    progress_update = progress_end = progress_begin
+
+
+@pytest.mark.parametrize("idname", ["segment_action", "update_from_markers"])
+def test_invoke_with_a_window_runs_modal(fresh, truth_take, ext, idname):
+    """With a window, invoke starts the worker and hands the operator to the window's modal
+    handlers (the blocking path is only for calls without a window)."""
+    from types import SimpleNamespace
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    if idname == "update_from_markers":
+        assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    cls = getattr(bpy.types, f"BSSEG_OT_{idname}")
+    assert "invoke" in cls.__dict__, f"{cls.__name__} has no invoke of its own"
+    op = _FakeOperator(cls, None)
+    op.markers = 'AUTO'
+    op._job_args = cls._job_args.__get__(op) if hasattr(cls, "_job_args") else None
+    op.start_job = cls.start_job.__get__(op)
+    op.execute = lambda context: pytest.fail("invoke with a window must not block")
+    wm = _FakeWindowManager()
+    context = SimpleNamespace(window=object(), window_manager=wm, scene=bpy.context.scene, active_object=obj,
+                              area=None, workspace=None)
+    assert cls.invoke(op, context, _event('LEFTMOUSE', 'PRESS')) == {'RUNNING_MODAL'}
+    assert wm.handlers == [op] and wm.timers
+    states = []
+    for _ in range(2000):
+        states.append(op.modal(context, _event('TIMER')))
+        if states[-1] != {'RUNNING_MODAL'}:
+            break
+        time.sleep(0.01)
+    assert states[-1] == {'FINISHED'} and not wm.timers
+    assert "bs_segment_summary" in action
+
+
+def test_a_running_job_blocks_a_second_segment_and_is_shown(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, _action = su.build_rig(bpy, motion)
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}).start()
+    assert job_mod.running(obj.name) == [job]
+    with pytest.raises(RuntimeError, match="Segmenting already"):
+        bpy.ops.bsseg.segment_action()
+    assert ext.ui.panels.output_jobs(obj) == [job]
+    job.cancel()
+    assert job_mod.running() == []
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}

@@ -1,0 +1,318 @@
+"""Run inside a real Blender with a window (Xvfb): import a take, segment it through the UI,
+draw every panel of the extension, optionally save screenshots.
+
+    blender --factory-startup --enable-event-simulate --addons EXT --python window_session.py -- \
+        --asf 86.asf --amc 86_01.amc --out DIR [--shots]
+
+Everything is driven by one timer (a generator: each ``yield`` waits that many seconds).
+The extension's panel and list draw functions are wrapped so that every call is counted and
+every exception recorded (Blender itself only prints them). Prints one line
+``BSSEG_WINDOW {json}`` and quits (exit status 0; the test reads the JSON).
+Screenshots come from ImageMagick's ``import -window root`` (``bpy.ops.screen.screenshot``
+gives black images under Xvfb's software OpenGL).
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import threading
+import time
+import traceback
+
+import bpy
+
+
+argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
+ap = argparse.ArgumentParser()
+ap.add_argument("--asf", required=True)
+ap.add_argument("--amc", required=True)
+ap.add_argument("--out", required=True)
+ap.add_argument("--ext", default="bl_ext.user_default.behavior_string")
+ap.add_argument("--shots", action="store_true")
+ap.add_argument("--frame-step", type=int, default=1)
+ap.add_argument("--timeout", type=float, default=900.0,
+                help="seconds after which the session gives up (a safety net, not a performance figure)")
+ARGS = ap.parse_args(argv)
+WATCHDOG_S = ARGS.timeout
+
+bpy.context.preferences.view.show_splash = False
+LOG = {"errors": [], "drawn": {}, "shots": {}, "steps": [], "reports": [], "checks": {}}
+T0 = time.perf_counter()
+
+
+def finish(code=0):
+    print("BSSEG_WINDOW " + json.dumps(LOG), flush=True)
+    sys.stdout.flush()
+    os._exit(code)              # no quit.blend, no "save changes?" popup
+
+
+def _watchdog():
+    time.sleep(WATCHDOG_S)
+    LOG["errors"].append(f"watchdog: the session did not end within {WATCHDOG_S:.0f} s; last step "
+                         f"{LOG['steps'][-1] if LOG['steps'] else None}")
+    finish(4)
+
+
+threading.Thread(target=_watchdog, daemon=True).start()
+try:
+    EXT = sys.modules[ARGS.ext]
+except KeyError:
+    LOG["errors"].append(f"the extension {ARGS.ext} is not loaded")
+    finish(3)
+
+
+def step(name, **info):
+    LOG["steps"].append({"step": name, "t": round(time.perf_counter() - T0, 2), **info})
+    print(f"BSSEG_STEP {name} {json.dumps(info)}", flush=True)
+
+
+def _wrap(cls, name):
+    """Count and record every call of ``cls.name`` (Blender checks the arguments' count, so
+    the wrapper spells them out)."""
+    orig = getattr(cls, name)
+    key = f"{cls.__name__}.{name}"
+
+    def call(self, args):
+        LOG["drawn"][key] = LOG["drawn"].get(key, 0) + 1
+        try:
+            return orig(self, *args)
+        except Exception:
+            LOG["errors"].append(traceback.format_exc())
+            raise
+
+    if name == "draw":
+        def wrapped(self, context):
+            return call(self, (context,))
+    else:
+        def wrapped(self, context, layout, data, item, icon, active_data, active_propname, index=0, flt_flag=0):
+            return call(self, (context, layout, data, item, icon, active_data, active_propname, index, flt_flag))
+    setattr(cls, name, wrapped)
+
+
+# Every draw counted; without --shots every panel open (the expert panels are folded by
+# default: registered open here), with --shots as a user first sees them.
+for cls in reversed(EXT.ui.panels.classes):
+    if issubclass(cls, bpy.types.Panel):
+        bpy.utils.unregister_class(cls)
+for cls in EXT.ui.panels.classes:
+    if issubclass(cls, bpy.types.Panel):
+        if not ARGS.shots:
+            cls.bl_options = set(getattr(cls, "bl_options", ())) - {'DEFAULT_CLOSED'}
+        _wrap(cls, "draw")
+        bpy.utils.register_class(cls)
+    elif issubclass(cls, bpy.types.UIList):
+        _wrap(cls, "draw_item")
+_wrap(bpy.types.BSSEG_OT_import_acclaim, "draw")
+
+
+def window():
+    return bpy.context.window_manager.windows[0]
+
+
+def area_of(*types):
+    return next((a for a in window().screen.areas if a.type in types), None)
+
+
+def region_of(area, kind='WINDOW'):
+    return next(r for r in area.regions if r.type == kind)
+
+
+def override(area=None, region_kind='WINDOW'):
+    kw = {"window": window()}
+    if area is not None:
+        kw.update(area=area, region=region_of(area, region_kind))
+    return bpy.context.temp_override(**kw)
+
+
+def redraw():
+    with override():
+        bpy.ops.wm.redraw_timer(type='DRAW_WIN_SWAP', iterations=2)
+
+
+def shot(name, crop=None):
+    """Screenshot of the whole X screen (or ``crop`` = (x, y, w, h) in window pixels from the
+    bottom left, as Blender's regions give them) into OUT/name.png."""
+    redraw()
+    path = os.path.join(ARGS.out, name + ".png")
+    cmd = ["import", "-window", "root"]
+    if crop is not None:
+        x, y, w, h = crop
+        cmd += ["-crop", f"{w}x{h}+{x}+{window().height - y - h}", "+repage"]
+    r = subprocess.run(cmd + [path], capture_output=True, text=True)
+    LOG["shots"][name] = path if r.returncode == 0 else f"failed: {r.stderr.strip()}"
+
+
+def sidebar(area, on=True):
+    space = area.spaces.active
+    space.show_region_ui = on
+    redraw()
+    ui = region_of(area, 'UI')
+    try:
+        ui.active_panel_category = "Behavior"
+    except (AttributeError, TypeError, ValueError) as exc:
+        LOG["checks"]["sidebar_tab"] = f"could not pick the Behavior tab: {exc}"
+    return ui
+
+
+def rig():
+    return next((o for o in bpy.data.objects if o.type == 'ARMATURE'), None)
+
+
+def summary_of(obj):
+    act = obj.animation_data.action if obj and obj.animation_data else None
+    raw = act.get("bs_segment_summary") if act is not None else None
+    return json.loads(raw) if raw else None
+
+
+def jobs():
+    return EXT.operators.job.running()
+
+
+def wait_modal(area, op_call, limit=600.0, name="modal"):
+    """Start a modal operator in ``area`` and wait until its worker is done."""
+    with override(area):
+        started = op_call()
+    t0 = time.perf_counter()
+    LOG["checks"].setdefault("modal_started", []).append(sorted(started))
+    while jobs():
+        if time.perf_counter() - t0 > limit:
+            raise RuntimeError(f"the modal operator did not finish in {limit} s")
+        yield 0.25
+    yield 0.3                   # the operator's last timer event writes the output
+    LOG["checks"].setdefault("modal_seconds", {})[name] = round(time.perf_counter() - t0, 1)
+
+
+def session():
+    yield 1.0
+    win = window()
+    step("window", width=win.width, height=win.height, version=bpy.app.version_string)
+    big = area_of('VIEW_3D')
+
+    # the import dialog draws (its labels) and closes again
+    with override(big):
+        bpy.ops.bsseg.import_acclaim('INVOKE_DEFAULT')
+    yield 1.0
+    browser = next(((w, a) for w in bpy.context.window_manager.windows for a in w.screen.areas
+                    if a.type == 'FILE_BROWSER'), None)
+    LOG["checks"]["import_dialog_opened"] = browser is not None
+    if browser is not None:
+        if ARGS.shots:
+            shot("import_dialog")
+        w, a = browser
+        with bpy.context.temp_override(window=w, area=a, region=region_of(a)):
+            bpy.ops.file.cancel()
+        yield 0.5
+
+    with override(big):
+        r = bpy.ops.bsseg.import_acclaim(filepath=ARGS.amc, asf_filepath=ARGS.asf, frame_step=ARGS.frame_step)
+    obj = rig()
+    sc = bpy.context.scene
+    step("imported", result=sorted(r), object=obj.name if obj else None, frames=[sc.frame_start, sc.frame_end])
+    LOG["checks"]["scene_range"] = [sc.frame_start, sc.frame_end, sc.frame_preview_start, sc.frame_preview_end]
+
+    # the big area becomes the NLA editor with our sidebar; nothing segmented yet
+    big.type = 'NLA_EDITOR'
+    yield 0.3
+    sidebar(big)
+    redraw()
+
+    # Segment from the UI (modal): Esc cancels and nothing is written
+    with override(big):
+        started = bpy.ops.bsseg.segment_action('INVOKE_DEFAULT')
+    LOG["checks"]["modal_started"] = [sorted(started)]
+    yield 1.0
+    LOG["checks"]["running_before_esc"] = [j.status() for j in jobs()]
+    with override(big):
+        win.event_simulate(type='ESC', value='PRESS')
+        win.event_simulate(type='ESC', value='RELEASE')
+    yield 1.0
+    LOG["checks"]["cancel_wrote_nothing"] = summary_of(obj) is None and "bs_segment_output" not in obj.keys()
+    LOG["checks"]["running_after_esc"] = len(jobs())
+    step("cancelled", nothing_written=LOG["checks"]["cancel_wrote_nothing"])
+
+    # Segment again to the end (a picture of the progress on the way)
+    gen = wait_modal(big, lambda: bpy.ops.bsseg.segment_action('INVOKE_DEFAULT'), name="segment")
+    next(gen)
+    yield 3.0
+    LOG["checks"]["progress_seen"] = [j.status() for j in jobs()]
+    if ARGS.shots and jobs():
+        shot("progress")
+    yield from gen
+    summary = summary_of(obj)
+    step("segmented", cuts=summary["cuts"], behaviours=[b["name"] for b in summary["behaviors"]])
+    with override(big):
+        bpy.ops.nla.view_all()
+    obj.bs_segment_clip_index = 1                       # click a row: jump, select and frame its strip
+    LOG["checks"]["clicked_clip"] = [sc.frame_current, obj.bs_segment_clips[1].start]
+    with override(big):
+        bpy.ops.nla.view_all()
+    redraw()
+    if ARGS.shots:
+        shot("nla_editor")
+        ui = region_of(big, 'UI')
+        with override(big, 'UI'):
+            bpy.ops.view2d.scroll_down(deltay=200)        # the Results panel in view
+        shot("clip_list", crop=(ui.x, ui.y, ui.width, ui.height))
+        with override(big, 'UI'):
+            bpy.ops.view2d.scroll_up(deltay=200)
+
+    # copy the string (a real window has a clipboard)
+    with override(big, 'UI'):
+        bpy.ops.bsseg.copy_behavior_string()
+    LOG["checks"]["copied"] = bpy.context.window_manager.clipboard == summary["behavior_string"]
+
+    # rename, move a marker, Update from Markers (modal too), merge, split, preview
+    obj.bs_segment_clips[0].name = "Walk"
+    marker = next(m for m in sc.timeline_markers if m.frame == summary["cuts"][-1])
+    marker.frame += 30
+    yield from wait_modal(big, lambda: bpy.ops.bsseg.update_from_markers('INVOKE_DEFAULT'), name="update")
+    after = summary_of(obj)
+    LOG["checks"]["updated_cuts"] = [summary["cuts"], after["cuts"]]
+    LOG["checks"]["renamed"] = [b["name"] for b in after["behaviors"]]
+    with override(big, 'UI'):
+        bpy.ops.bsseg.preview_behavior(number=1)
+        redraw()
+        bpy.ops.bsseg.preview_behavior(number=1)
+    redraw()
+
+    # the action editor with the pose markers and our sidebar
+    big.type = 'DOPESHEET_EDITOR'
+    yield 0.3
+    space = big.spaces.active
+    space.ui_mode = 'ACTION'
+    space.show_pose_markers = True
+    sidebar(big)
+    with override(big):
+        bpy.ops.action.view_all()
+    redraw()
+    if ARGS.shots:
+        shot("action_editor")
+
+    # nothing selected, then nothing segmented: the panels say so
+    bpy.context.view_layer.objects.active = None
+    redraw()
+    bpy.context.view_layer.objects.active = obj
+    with override(big, 'UI'):
+        bpy.ops.bsseg.clear_segmentation()
+    redraw()
+    big.type = 'NLA_EDITOR'
+    yield 0.3
+    redraw()
+    step("done")
+
+
+def driver(gen=session()):
+    try:
+        wait = next(gen)
+        return max(0.01, float(wait))
+    except StopIteration:
+        pass
+    except Exception:
+        LOG["errors"].append("session: " + traceback.format_exc())
+    finish()
+    return None
+
+
+bpy.app.timers.register(driver, first_interval=1.0)
