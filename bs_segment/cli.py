@@ -156,7 +156,8 @@ def cmd_segment(args):
             truth = (trial.labels_per_frame(motion.n_frames, motion.frame_start),
                      [(lo - motion.frame_start, hi - motion.frame_start) for lo, hi in trial.windows])
         write_text_atomic(render_svg(result, title=motion.source or "", frame_start=motion.frame_start,
-                                      truth=truth), args.svg, inputs=inputs, label="--svg")
+                                      truth=truth, score=extra["evaluation"] if extra else None),
+                          args.svg, inputs=inputs, label="--svg")
     if args.json == "-":
         json.dump(rep, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -219,8 +220,11 @@ def cmd_demo(args):
                           [(lo + motion.frame_start, hi + motion.frame_start) for lo, hi in truth.windows])
     print(f"demo score: precision {pr.precision:.3f}, recall {pr.recall:.3f} ({pr.tp} of {pr.n_true} true cuts)")
     if args.svg:
+        score = {"tp": pr.tp, "reported": pr.n_reported, "true": pr.n_true, "precision": pr.precision,
+                 "recall": pr.recall}
         write_text_atomic(render_svg(result, title="synthetic demo", frame_start=motion.frame_start,
-                                      truth=([truth.names[b] for b in truth.labels], truth.windows)), args.svg,
+                                      truth=([truth.names[b] for b in truth.labels], truth.windows), score=score),
+                          args.svg,
                           label="--svg")
         print(f"picture: {args.svg}")
     return 0

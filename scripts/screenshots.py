@@ -74,6 +74,14 @@ def run_session(blender, folder, *, shots, frame_step=1, size=(1600, 900)):
     return r, log, out
 
 
+def convert(blender, args):
+    """ImageMagick's convert from the Blender root (the one whose `import` took the pictures)."""
+    cmd = ["convert", *args]
+    if blender.mode == "chroot":
+        cmd = ["chroot", str(blender.root), "/usr/bin/env", "-i", "PATH=/usr/bin:/bin", "HOME=/tmp", *cmd]
+    subprocess.run(cmd, check=True, capture_output=True)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default=str(REPO / "docs"), help="folder for the PNGs (default: docs/)")
@@ -98,10 +106,12 @@ def main(argv=None):
         if not src.is_file():
             print(f"screenshots: no {name}.png ({log['shots'].get(name)})", file=sys.stderr)
             continue
-        dst = out / f"screenshot-{name.replace('_', '-')}.png"
+        small = shots / f"{name}-small.png"
         width = args.width if name != "clip_list" else 10 ** 6       # the close-up stays at its size
-        subprocess.run(["convert", str(src), "-resize", f"{width}x>", "-strip", "-colors", "256",
-                        f"PNG8:{dst}"], check=True)
+        convert(blender, [blender.inner(src), "-resize", f"{width}x>", "-strip", "-colors", "256",
+                          f"PNG8:{blender.inner(small)}"])
+        dst = out / f"screenshot-{name.replace('_', '-')}.png"
+        shutil.copy2(small, dst)
         print(f"{dst.relative_to(REPO) if dst.is_relative_to(REPO) else dst}: {dst.stat().st_size // 1024} KB")
     print("session:", json.dumps({k: log[k] for k in ("checks", "drawn")}))
     if not args.keep:
