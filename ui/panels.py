@@ -62,7 +62,7 @@ class BSSEG_UL_clips(bpy.types.UIList):
     bl_idname = "BSSEG_UL_clips"
 
     def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_prop, _index=0, _flt_flag=0):
-        split = layout.split(factor=0.42, align=True)
+        split = layout.split(factor=0.36, align=True)
         split.prop(item, "name", text="", emboss=False)
         row = split.row(align=True)
         row.alignment = 'RIGHT'

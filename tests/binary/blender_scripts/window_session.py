@@ -222,7 +222,7 @@ def session():
     with override(big):
         started = bpy.ops.bsseg.segment_action('INVOKE_DEFAULT')
     LOG["checks"]["modal_started"] = [sorted(started)]
-    yield 1.0
+    yield 0.2
     LOG["checks"]["running_before_esc"] = [j.status() for j in jobs()]
     with override(big):
         win.event_simulate(type='ESC', value='PRESS')
