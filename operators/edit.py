@@ -70,15 +70,29 @@ def marker_cuts(obj, scene, summary, kind='AUTO'):
     return kind, frames_of(kind)
 
 
-def remove_moved_markers(obj, scene, summary):
-    """Remove our markers the user moved (Clear leaves them: their frames are not the recorded ones)."""
+def restore_recorded_markers(obj, scene, summary):
+    """Put our markers back as they were recorded (moved ones to their frames, deleted ones
+    again), so that rewriting the output replaces exactly them and reports nothing of ours
+    as changed by hand: their edits are now the cuts. Markers of the user's are not touched."""
     rec = output.load_record(obj) or {}
-    for markers, key in ((scene.timeline_markers, "timeline_markers"),
+    sc = bpy.data.scenes.get(rec.get("scene") or "") or scene
+    for markers, key in ((sc.timeline_markers, "timeline_markers"),
                          (obj.animation_data.action.pose_markers, "pose_markers")):
-        recorded = {(n, int(f)) for n, f in rec.get(key, [])}
-        names = {n for n, _f in recorded}
-        for m in [m for m in markers if m.name in names and (m.name, int(m.frame)) not in recorded]:
-            markers.remove(m)
+        pending = [(n, int(f)) for n, f in rec.get(key, [])]
+        names = {n for n, _f in pending}
+        candidates = [m for m in markers if m.name in names]
+        for m in list(candidates):                       # the ones still where they were written
+            if (m.name, int(m.frame)) in pending:
+                pending.remove((m.name, int(m.frame)))
+                candidates.remove(m)
+        for m in candidates:                             # moved: back to a recorded frame of that name
+            spot = next((p for p in pending if p[0] == m.name), None)
+            if spot is not None:
+                pending.remove(spot)
+                m.frame = spot[1]
+        for name, frame in pending:                      # deleted: written again, to be replaced
+            new = markers.new(name, frame=frame) if key == "timeline_markers" else markers.new(name)
+            new.frame = frame
 
 
 def _update_params(summary, source_frame_start, frames):
@@ -110,7 +124,7 @@ class BSSEG_OT_update_from_markers(ModalSegment, bpy.types.Operator):
         kind, frames = marker_cuts(obj, scene, summary, self.markers)
         self._kind, self._n = kind, len(frames)
         return obj, scene, _update_params(summary, int(summary["frame_start"]), frames), \
-            (lambda o, s: remove_moved_markers(o, s, output.load_summary(o.animation_data.action) or summary))
+            (lambda o, s: restore_recorded_markers(o, s, output.load_summary(o.animation_data.action) or summary))
 
     def done_message(self, outcome):
         return f"From {self._n} {'timeline' if self._kind == 'TIMELINE' else 'pose'} marker cut(s): " \

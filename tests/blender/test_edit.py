@@ -44,7 +44,7 @@ def _check_output_agrees(bpy, obj, action, cuts):
     return summary
 
 
-def test_update_after_moving_a_marker(segmented):
+def test_update_after_moving_a_marker(segmented, capfd):
     bpy, obj, action = segmented
     scene = bpy.context.scene
     cuts = _summary(action)["cuts"]
@@ -53,12 +53,14 @@ def test_update_after_moving_a_marker(segmented):
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
     want = [cuts[0], cuts[1] + 25, cuts[2]]
     summary = _check_output_agrees(bpy, obj, action, want)
+    out = capfd.readouterr().out
+    assert "From 3 timeline marker cut(s)" in out and "changed by hand" not in out, out   # the edit is the cuts
     assert len(scene.timeline_markers) == len(want) + 1 and "user before" in scene.timeline_markers
     # the behaviours are found again at the moved cut: A B C A
     assert [s["behavior"] for s in summary["segments"]] == [1, 2, 3, 1]
 
 
-def test_update_after_deleting_a_marker(segmented):
+def test_update_after_deleting_a_marker(segmented, capfd):
     bpy, obj, action = segmented
     scene = bpy.context.scene
     cuts = _summary(action)["cuts"]
@@ -66,6 +68,7 @@ def test_update_after_deleting_a_marker(segmented):
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
     summary = _check_output_agrees(bpy, obj, action, cuts[:2])
     assert len(summary["segments"]) == 3
+    assert "changed by hand" not in capfd.readouterr().out
 
 
 def test_update_after_adding_a_marker_keeps_the_users_marker(segmented):
