@@ -223,6 +223,8 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
     if not keep_names:
         carry_names(summary, load_summary(action))
     active = getattr(obj, "bs_segment_clip_index", 0)
+    # an action shared by rigs in several scenes: its one set of markers is rewritten in each
+    scenes = [scene] + [sc for sc in ownership.scenes_with_markers(action) if sc != scene and compat.is_editable(sc)]
     removal = clear_output(obj, bpy.data, keep_action=action)
     if problem:
         removal.unreadable.append(problem.split(":")[0] + ": replaced")
@@ -232,11 +234,12 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
     first = {}
     for s in summary["segments"]:
         first.setdefault(s["start"], s)
-    timeline, pose = [], []
+    timeline, pose = {sc: [] for sc in scenes}, []
     for frame in summary["cuts"]:
         seg = first.get(frame)
         name = seg["behavior_name"] if seg else "Cut"
-        timeline.append(scene.timeline_markers.new(name, frame=frame))
+        for sc in scenes:
+            timeline[sc].append(sc.timeline_markers.new(name, frame=frame))
         pm = action.pose_markers.new(name)
         pm.frame = frame
         pose.append(pm)
@@ -268,7 +271,9 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
     if adt.action != action:
         compat.assign_action(obj, action, source.slot)
 
-    ownership.record_output(obj, scene, action, tracks=tracks, pose_markers=pose, timeline_markers=timeline)
+    ownership.record_output(obj, scene, action, tracks=tracks, pose_markers=pose, timeline_markers=timeline[scene])
+    for sc in scenes[1:]:
+        ownership.record_output(obj, sc, action, tracks=[], pose_markers=[], timeline_markers=timeline[sc])
     action[REPORT_KEY] = json.dumps(_py(report), separators=(",", ":"))
     action[SUMMARY_KEY] = json.dumps(summary, separators=(",", ":"))
     sync_clip_list(obj, summary, active=active)

@@ -37,7 +37,7 @@ VERSION = 2
 _ROUND = 3                                   # frames compared to 1/1000 of a frame
 
 __all__ = ["Removal", "RecordError", "read_action_record", "own_tracks", "own_pose_markers",
-           "own_timeline_markers", "recorded_timeline_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
+           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
 
 
 class RecordError(Exception):
@@ -294,6 +294,23 @@ def recorded_timeline_markers(action):
         if pairs:
             return scene, pairs
     return None, []
+
+
+def scenes_with_markers(action):
+    """The scenes holding timeline markers recorded for ``action``."""
+    import bpy
+    try:
+        rec = read_action_record(action)
+    except RecordError:
+        return []
+    out = []
+    for scene in bpy.data.scenes if rec else ():
+        try:
+            if _read_scene_record(scene).get(rec["id"]):
+                out.append(scene)
+        except RecordError:
+            continue
+    return out
 
 
 def rigs_sharing(action, obj=None):

@@ -221,3 +221,32 @@ def test_an_earlier_versions_record_on_the_object_is_cleared_by_its_names_and_st
     assert (removal.markers, removal.pose_markers, removal.tracks) == (2, 1, 1)
     assert list(obj.animation_data.nla_tracks) == [user]
     assert su.snapshot(bpy) == before
+
+
+def test_an_action_shared_by_rigs_in_two_scenes_has_one_set_of_markers_in_each(fresh, ext, motion):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, motion)
+    first = bpy.context.scene
+    before = su.snapshot(bpy)
+    second = bpy.data.scenes.new("Shot 2")
+    second.render.fps = su.FPS
+    other = obj.copy()
+    other.name = "Rig2"
+    second.collection.objects.link(other)
+    empty = su.snapshot(bpy)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    cuts = sorted((m.name, m.frame) for m in first.timeline_markers)
+    assert cuts
+    with bpy.context.temp_override(scene=second, active_object=other, object=other):
+        assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert sorted((m.name, m.frame) for m in first.timeline_markers) == cuts      # rewritten, not lost
+    assert sorted((m.name, m.frame) for m in second.timeline_markers) == cuts
+    assert len(action.pose_markers) == len(cuts)
+    removal = _clear(ext, bpy, other)
+    assert (removal.tracks, removal.markers, removal.kept_for) == (3, 0, ["Rig"])
+    removal = _clear(ext, bpy, obj)
+    assert (removal.tracks, removal.markers, removal.pose_markers) == (3, 2 * len(cuts), len(cuts))
+    assert su.snapshot(bpy) == empty
+    bpy.data.objects.remove(other)
+    bpy.data.scenes.remove(second)
+    assert su.snapshot(bpy) == before
