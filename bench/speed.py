@@ -93,6 +93,7 @@ from bs_segment.density_peaks import (DensityPeaks, DensityPeaksResult, _assign,
 from bs_segment.synthetic import cmu_like_motion  # noqa: E402
 
 FPS = 120.0
+CMU = Path(os.environ.get("BSSEG_SHARED", REPO.parent / "shared")) / "data" / "cmu86"
 DEFAULT_SIZES = (2000, 10000, 50000)
 #: the core computes d_c exactly up to this many points (a 2,000-row sample above)
 EXACT_DC_POINTS = getattr(_dp, "_EXACT_DC_POINTS", 2000)
@@ -353,11 +354,16 @@ def run_io_child(spec):
     """Inside a pip-``bpy`` subprocess: build the armature (not timed), then time reading its
     action, the core and writing the markers and strips."""
     import bpy
+    import shutil
     pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
     (pkg / "behavior_string").symlink_to(REPO)  # the extension as a package, as Blender imports it
     sys.path.insert(0, str(pkg))
-    from behavior_string.operators import compat
-    from behavior_string.operators import pipeline as op
+    try:
+        from behavior_string.operators import compat
+        from behavior_string.operators import pipeline as op
+    finally:
+        sys.path.remove(str(pkg))
+        shutil.rmtree(pkg, ignore_errors=True)  # the symlink only: the modules are loaded
     values = np.load(spec["values"])[: spec["n"]]
     motion = take_motion(values)
     euler = [j for j in motion.joints if j.kind == "euler"]
@@ -444,13 +450,85 @@ def binary_unavailable():
     return None
 
 
+def _children_cpu_s():
+    import resource
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _inner(path):
+    """The path the chroot's Blender sees for a host path inside the root."""
+    return "/" + str(Path(path).relative_to(BINARY_ROOT))
+
+
+def _run_blender(work, args):
+    """``blender ARGS`` in the chroot, clean environment, user folders in ``work/home``."""
+    home = work / "home"
+    (home / "resources").mkdir(parents=True, exist_ok=True)
+    env = {"PATH": "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin", "HOME": _inner(home),
+           "LANG": "C.UTF-8", "TMPDIR": _inner(home), "BLENDER_USER_RESOURCES": _inner(home / "resources")}
+    cmd = ["chroot", str(BINARY_ROOT), "/usr/bin/env", "-i", *[f"{k}={v}" for k, v in env.items()],
+           "sh", "-c", 'cd "$0" && exec blender "$@"', _inner(work), *args]
+    return subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+
+
+EXT_MODULE = "bl_ext.user_default.behavior_string"
+
+
+def binary_end_to_end(take, bpy_python, repeat=2):
+    """CMU ``take`` end to end in the real binary: the extension built and installed into a fresh
+    profile (not timed), then ``blender -b --factory-startup --addons EXT -c bs_segment --import
+    take.amc --asf 86.asf --json out.json`` beside Blender's own start-up with the extension
+    (``--python-expr pass``), the best of ``repeat`` each, interleaved."""
+    import shutil
+    import uuid
+    amc, asf = CMU / f"{take}.amc", CMU / "86.asf"
+    if not (amc.is_file() and asf.is_file()):
+        return {"error": f"no CMU data in {CMU}"}
+    work = BINARY_ROOT / "tmp" / f"bs-speed-e2e-{uuid.uuid4().hex[:8]}"
+    try:
+        work.mkdir(parents=True)
+        build = subprocess.run([bpy_python, str(REPO / "scripts" / "build_extension.py"), "--output-dir",
+                                str(work / "dist")], capture_output=True, text=True)
+        if build.returncode != 0:
+            return {"error": "building the extension: " + (build.stderr or build.stdout).strip()[-200:]}
+        zip_path = Path(build.stdout.strip().splitlines()[-1])
+        r = _run_blender(work, ["-b", "--factory-startup", "--command", "extension", "install-file", "-r",
+                                "user_default", "--enable", _inner(zip_path)])
+        if r.returncode != 0:
+            return {"error": "installing the extension: " + (r.stderr or r.stdout).strip()[-200:]}
+        for f in (amc, asf):
+            shutil.copy2(f, work / f.name)
+        pre = ["-b", "--factory-startup", "--addons", EXT_MODULE]
+        start, full, cpu0, cpu1, load = [], [], [], [], os.getloadavg()[0]
+        for _ in range(repeat):
+            t0, c0 = time.perf_counter(), _children_cpu_s()
+            r0 = _run_blender(work, pre + ["--python-expr", "pass"])
+            start.append(time.perf_counter() - t0)
+            cpu0.append(_children_cpu_s() - c0)
+            t0, c0 = time.perf_counter(), _children_cpu_s()
+            r1 = _run_blender(work, pre + ["-c", "bs_segment", "--import", _inner(work / amc.name), "--asf",
+                                           _inner(work / asf.name), "--json", _inner(work / "out.json")])
+            full.append(time.perf_counter() - t0)
+            cpu1.append(_children_cpu_s() - c0)
+            if r0.returncode != 0 or r1.returncode != 0:
+                return {"error": "blender: " + (r1.stderr or r1.stdout or r0.stderr).strip()[-200:]}
+        report = json.loads((work / "out.json").read_text())["armatures"][0]["report"]
+        return {"startup_s": min(start), "e2e_s": min(full), "beyond_s": min(full) - min(start),
+                "startup_cpu_s": min(cpu0), "e2e_cpu_s": min(cpu1), "beyond_cpu_s": min(cpu1) - min(cpu0),
+                "frames": report["n_frames"], "cuts": report["cuts"], "load1": max(load, os.getloadavg()[0]),
+                "all_startup_s": start, "all_e2e_s": full}
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def spawn_binary(spec):
     """One child inside the real Blender binary (chroot, clean environment, factory settings) on
     a copy of ``bs_segment/`` and this script; the take is copied in too."""
     import shutil
     import uuid
     work = BINARY_ROOT / "tmp" / f"bs-speed-{uuid.uuid4().hex[:8]}"
-    inner = lambda p: "/" + str(Path(p).relative_to(BINARY_ROOT))  # noqa: E731
+    inner = _inner
     try:
         shutil.copytree(REPO / "bs_segment", work / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
         (work / "bench").mkdir()
@@ -458,15 +536,9 @@ def spawn_binary(spec):
         (work / "home").mkdir()
         np.save(work / "values.npy", np.load(spec["values"])[: spec["n"]])
         inside = dict(spec, values=inner(work / "values.npy"), labels_out=inner(work / "labels.npy"))
-        env = {"PATH": "/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin", "HOME": inner(work / "home"),
-               "LANG": "C.UTF-8", "TMPDIR": inner(work / "home"),
-               "BLENDER_USER_RESOURCES": inner(work / "home" / "resources")}
-        cmd = ["chroot", str(BINARY_ROOT), "/usr/bin/env", "-i", *[f"{k}={v}" for k, v in env.items()],
-               "sh", "-c", 'cd "$0" && exec blender "$@"', inner(work), "-b", "--factory-startup",
-               "--python-exit-code", "17", "--python", inner(work / "bench" / "speed.py"), "--",
-               "--child", json.dumps(inside)]
         load = os.getloadavg()[0]
-        proc = subprocess.run(cmd, capture_output=True, text=True, stdin=subprocess.DEVNULL)
+        proc = _run_blender(work, ["-b", "--factory-startup", "--python-exit-code", "17", "--python",
+                                   _inner(work / "bench" / "speed.py"), "--", "--child", json.dumps(inside)])
         out = _parse(proc)
         out["load1"] = max(load, os.getloadavg()[0])
         if (work / "labels.npy").is_file():
@@ -587,6 +659,8 @@ def main(argv=None):
     ap.add_argument("--io-bones", type=int, default=30, help="rotating bones of the Blender read/write row")
     ap.add_argument("--bpy-python", default=str(REPO / ".venv-bpy50" / "bin" / "python"),
                     help="a Python with pip bpy for the read/write row")
+    ap.add_argument("--e2e-take", default="86_01",
+                    help="CMU take run end to end in the real binary, beside Blender's start-up ('' for none)")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many runs per child (wall time)")
     ap.add_argument("--check-size", type=int, default=2000, help="frames of the labels/cuts check")
     ap.add_argument("--seed", type=int, default=0)
@@ -610,7 +684,7 @@ def main(argv=None):
     if args.no_default_rows:
         configs.pop("default")
         configs.pop("default@30")
-    no_binary = binary_unavailable() if binary_sizes else "not asked (--binary-sizes '')"
+    no_binary = binary_unavailable() if binary_sizes or args.e2e_take else "not asked"
     info = blas_info()
     print("Behavior String speed benchmark (bench/speed.py)")
     print(f"  date (UTC)   {time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime())}   host {platform.node()}, "
@@ -717,6 +791,11 @@ def main(argv=None):
             else:
                 io = {"error": f"no pip-bpy Python at {args.bpy_python} (--bpy-python)"}
 
+        e2e = None
+        if args.e2e_take and not no_binary:
+            print(f"  running e2e {args.e2e_take} in the binary ...", file=sys.stderr, flush=True)
+            e2e = binary_end_to_end(args.e2e_take, args.bpy_python)
+
     # ---- print
     line = "-" * 168
     print("\n" + line)
@@ -760,6 +839,16 @@ def main(argv=None):
                   f"{io['read_s']:.2f} s, write {io['markers']} markers and {io['strips']} strips "
                   f"{io['write_s']:.2f} s (read + write {io['wall_s']:.2f} s; the core between them at 30 fps "
                   f"{io['core_s']:.2f} s); peak {io['peak_mb']:.0f} MB; load {io['load1']:.2f}")
+    if e2e is not None:
+        if "error" in e2e:
+            print(f"e2e: ERROR: {e2e['error']}")
+        else:
+            print(f"e2e (real binary): {args.e2e_take} ({e2e['frames']} frames) imported and segmented by "
+                  f"`blender -b -c bs_segment --import`: {e2e['e2e_s']:.2f} s, Blender's start-up with the "
+                  f"extension {e2e['startup_s']:.2f} s: {e2e['beyond_s']:.2f} s beyond it (best of "
+                  f"{len(e2e['all_e2e_s'])}; target under 3 s: {'met' if e2e['beyond_s'] < 3 else 'NOT met'}); "
+                  f"CPU {e2e['e2e_cpu_s']:.2f} s against {e2e['startup_cpu_s']:.2f} s: {e2e['beyond_cpu_s']:.2f} s "
+                  f"beyond; cuts {e2e['cuts']}; load {e2e['load1']:.2f}")
     if args.repeat > 1:
         print("every wall time of ours (s): " + "; ".join(
             f"{r['frames']} {r['row']} {r['where']}: " + ", ".join(f"{w:.2f}" for w in r["ours"].get("walls_s", []))
@@ -792,7 +881,8 @@ def main(argv=None):
     print(f"uptime at the end: {uptime_line()}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"env": info, "results": results, "io": io}, indent=1, default=str))
+        Path(args.json).write_text(json.dumps({"env": info, "results": results, "io": io, "e2e": e2e}, indent=1,
+                                              default=str))
     return 0 if check_ok else 1
 
 
