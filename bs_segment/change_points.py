@@ -130,11 +130,13 @@ def _trace(back, n):
     return cuts[::-1]
 
 
-def penalized_cuts(phi, *, penalty, min_size):
+def penalized_cuts(phi, *, penalty, min_size, max_size=None):
     """Cut samples minimising the summed clip costs plus ``penalty`` per cut (exact).
 
-    Every clip lasts ``min_size`` samples or more; a take shorter than two such clips has no
-    cut. Returns the samples where a new clip starts, sorted.
+    Every clip lasts ``min_size`` samples or more and, when ``max_size`` is given, at most
+    that many (a bound on the work per sample: the pruning keeps every start alive inside
+    one long steady behaviour). A take shorter than two clips has no cut. Returns the
+    samples where a new clip starts, sorted.
     """
     n = phi.shape[0]
     _check(n, min_size)
@@ -149,6 +151,8 @@ def penalized_cuts(phi, *, penalty, min_size):
         s_new = e - min_size
         if np.isfinite(F[s_new]):
             alive = np.append(alive, s_new)
+        if max_size is not None:
+            alive = alive[alive >= e - max_size]
         if alive.size == 0:
             continue
         total = F[alive] + penalty + cost(alive, e)
@@ -161,7 +165,13 @@ def penalized_cuts(phi, *, penalty, min_size):
 
 
 def cuts_for_count(phi, *, n_cuts, min_size):
-    """The ``n_cuts`` cut samples of least summed clip cost (exact DP, clips >= ``min_size``)."""
+    """The ``n_cuts`` cut samples of least summed clip cost (clips >= ``min_size``).
+
+    Exact dynamic programming over the cut count while that is cheap (up to
+    :data:`EXACT_COUNT_WORK` clip costs); on longer takes, the penalty is searched instead:
+    the cheapest segmentation under a penalty that gives exactly ``n_cuts`` cuts is the
+    cheapest with that many (see :func:`_count_by_penalty`).
+    """
     n = phi.shape[0]
     _check(n, min_size)
     if n_cuts < 0:
@@ -169,6 +179,10 @@ def cuts_for_count(phi, *, n_cuts, min_size):
     if n < (n_cuts + 1) * min_size:
         raise ParameterError(f"{n_cuts} cuts need clips of {min_size} samples: the take has only {n} "
                              f"(at most {n // min_size - 1} cuts)")
+    if n_cuts == 0:
+        return []
+    if (n_cuts + 1) * float(n) * n / 2 > EXACT_COUNT_WORK:
+        return _count_by_penalty(phi, n_cuts=n_cuts, min_size=min_size)
     cost = _Costs(phi)
     prev = np.full(n + 1, np.inf)
     prev[0] = 0.0
@@ -192,6 +206,38 @@ def cuts_for_count(phi, *, n_cuts, min_size):
         if e > 0:
             cuts.append(e)
     return cuts[::-1]
+
+
+#: Clip costs the exact count DP may evaluate; longer takes search the penalty instead.
+EXACT_COUNT_WORK = 2e8
+
+
+def _count_by_penalty(phi, *, n_cuts, min_size, rounds=40):
+    """``n_cuts`` cuts through the penalised search: bisect the penalty until the optimum has
+    exactly that many (then it is also the cheapest segmentation with that many). When no
+    penalty gives that count (it is not on the penalty path), the optimum with the next
+    larger count loses, one at a time, the cut whose removal costs least."""
+    lo, hi = 0.0, float(segment_costs(phi, [0, phi.shape[0]])[0]) + 1.0
+    best = None  # the solution with the fewest cuts above n_cuts seen so far
+    for _ in range(rounds):
+        mid = 0.5 * (lo + hi)
+        cuts = penalized_cuts(phi, penalty=mid, min_size=min_size)
+        if len(cuts) == n_cuts:
+            return cuts
+        if len(cuts) > n_cuts:
+            lo = mid
+            if best is None or len(cuts) < len(best):
+                best = cuts
+        else:
+            hi = mid
+    cuts = list(best if best is not None else penalized_cuts(phi, penalty=lo, min_size=min_size))
+    n = phi.shape[0]
+    while len(cuts) > n_cuts:
+        b = [0] + cuts + [n]
+        costs = segment_costs(phi, b)
+        merged = [segment_costs(phi, [b[k - 1], b[k + 1]])[0] - costs[k - 1] - costs[k] for k in range(1, len(b) - 1)]
+        del cuts[int(np.argmin(merged))]
+    return cuts
 
 
 def group_clips(phi, bounds, *, penalty):

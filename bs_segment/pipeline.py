@@ -180,15 +180,20 @@ def _kernel_segments(motion, X, step, p, labels, stretches, given=None, *, group
                                      f"{n / fps:.1f} s, room for at most {max(most, 0)} cuts")
             coarse = cuts_for_count(phi, n_cuts=p["n_cuts"], min_size=min_size)
         else:
-            coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size)
+            coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size,
+                                    max_size=max(2 * min_size, int(MAX_CLIP_SECONDS * afps)))
         cuts = [c * step for c in coarse]
         if p["refine_seconds"] > 0:
             cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
                                core_frames=int(round(REFINE_CORE_SECONDS * fps)), min_size=min(min_rows, step * min_size),
                                gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
-    bounds = [0] + list(cuts) + [n]
     coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
     ids = group_clips(phi, coarse_bounds, penalty=penalty)
+    if given is None:  # neighbours of one behaviour (a clip longer than MAX_CLIP_SECONDS) are one clip
+        keep = [k for k in range(len(cuts)) if ids[k] != ids[k + 1]]
+        cuts, ids = [cuts[k] for k in keep], [ids[0]] + [ids[k + 1] for k in keep]
+        ids = _first_use_order(ids)
+    bounds = [0] + list(cuts) + [n]
     units = [(s.start, s.end, s.word) for s in stretches]
     segments = [Segment(a, b - 1, bid, None, None) for a, b, bid in zip(bounds[:-1], bounds[1:], ids)]
     behaviors = []
@@ -221,6 +226,17 @@ def check_cuts(cuts, n_frames):
     if out and (out[0] < 1 or out[-1] > n_frames - 1):
         raise ParameterError(f"cuts must lie in 1..{n_frames - 1} (a clip starts at each), got {out}")
     return out
+
+
+#: The cut search looks this far back for a clip's start: the work per sample stays bounded
+#: inside a long steady behaviour; a longer behaviour is cut there and joined again.
+MAX_CLIP_SECONDS = 60.0
+
+
+def _first_use_order(ids):
+    """Behaviour ids renumbered 0, 1, ... in order of first appearance."""
+    order = {}
+    return [order.setdefault(i, len(order)) for i in ids]
 
 
 #: How far beyond the refinement window each clip's poses are read to place a cut.

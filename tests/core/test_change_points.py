@@ -67,6 +67,19 @@ def test_n_cuts_is_honoured_and_is_the_best_with_that_many():
         cuts_for_count(phi, n_cuts=30, min_size=5)
 
 
+def test_a_long_take_gets_its_count_through_the_penalty(monkeypatch):
+    import bs_segment.change_points as cpm
+    rng = np.random.default_rng(7)
+    phi, _ = kernel_features(np.cumsum(rng.normal(size=(160, 3)), axis=0))
+    exact = {k: cuts_for_count(phi, n_cuts=k, min_size=6) for k in (1, 3, 5, 8)}
+    monkeypatch.setattr(cpm, "EXACT_COUNT_WORK", 0.0)     # as on an hour-long take
+    for k, want in exact.items():
+        got = cuts_for_count(phi, n_cuts=k, min_size=6)
+        assert len(got) == k
+        total = lambda c: sum(segment_costs(phi, [0, *c, 160]))  # noqa: E731
+        assert total(got) <= total(want) * 1.05 + 1e-9     # the optimum, or within 5 % where it is off the path
+
+
 def test_the_shortest_clip_is_honoured():
     X = _blocks([30, 4, 30])  # a 4-row blip between two long poses
     phi, _ = kernel_features(X)
@@ -140,3 +153,12 @@ def test_travel_is_the_roots_speed_over_the_floor_and_its_turn_rate():
     assert walking[:, 0].mean() > 0.1 and turning > 30.0      # it travels, and somewhere it turns round
     still, _ = bs.make_synthetic_take(seed=0)                 # a root that stays put: nothing travels
     assert travel_features(still) is None
+
+
+def test_a_behaviour_longer_than_the_search_reach_stays_one_clip(monkeypatch):
+    import bs_segment.pipeline as pipeline
+    motion, truth = bs.make_synthetic_take(seed=0, sequence=[0, 1], clip_seconds=(40.0, 40.0), fps=30.0)
+    monkeypatch.setattr(pipeline, "MAX_CLIP_SECONDS", 15.0)   # each behaviour is cut about twice, then joined
+    r = bs.segment(motion)
+    assert len(r.cuts) == 1 and abs(r.cuts[0] - truth.cuts[0]) <= 0.5 * motion.fps
+    assert [s.behavior for s in r.segments] == [0, 1]
