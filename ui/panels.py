@@ -91,7 +91,9 @@ class _BehaviorPanel:
         else:
             layout.label(text=action.name, icon='ACTION')
         layout.prop(settings, "preset")
-        layout.prop(settings, "n_cuts")
+        row = layout.row()
+        row.enabled = settings.preset != 'paper'          # the paper's cut rule cannot be told a count
+        row.prop(settings, "n_cuts")
         layout.prop(settings, "min_segment_seconds")
         layout.prop(settings, "bones")
         layout.separator()

@@ -91,3 +91,34 @@ def test_clip_operators_need_a_segmentation(fresh):
     for op in (bpy.ops.bsseg.split_to_actions, bpy.ops.bsseg.extract_cycle):
         with pytest.raises(RuntimeError, match="Segment the action first"):
             op()
+
+
+def test_extract_cycle_from_a_chosen_clip_reports_the_figure_and_the_seam(segmented, capfd, ext):
+    bpy, obj, action, summary = segmented
+    beh = next(b for b in summary["behaviors"] if len(b["clips"]) == 2 and b["cycle_frames"])
+    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"]), clip='2') == {'FINISHED'}
+    (_act, tag), = _tagged(bpy, "cycle")
+    start, end = beh["clips"][1]
+    own = next(s["cycle_frames"] for s in summary["segments"] if s["start"] == start)
+    assert tag["clip"] == 2 and start <= tag["start"] and tag["end"] <= end
+    assert tag["end"] - tag["start"] == int(round(own)) and tag["cycle_frames"] == own
+    out = capfd.readouterr().out
+    # the same figure as the clip's row in the list, and why it differs from the behaviour's mean
+    assert f"{int(round(own))} frames" in out and f"the panel's {beh['cycle_frames']:.1f}" in out
+    # the seam: a generated take repeats its cycle exactly, so a cycle of its own length closes
+    # within a few degrees, and the figures are stored on the new action
+    assert 0.0 <= tag["loop_pose_deg"] < 5.0 and 0.0 <= tag["loop_velocity_deg"] < 5.0, tag
+    assert "loop seam: pose" in out and "deg/frame" in out
+    # a cycle one third too short does not close: the pose mismatch says so
+    quality = ext.operators.clips.loop_quality(obj, su._fcurves(action, getattr(obj.animation_data, "action_slot",
+                                                                                None)),
+                                               tag["start"], tag["start"] + int(round(own * 2 / 3)))
+    assert quality["pose_deg"] > 3 * tag["loop_pose_deg"] + 1.0, (quality, tag)
+
+
+def test_extract_cycle_dropdown_lists_behaviours_by_name(segmented, ext):
+    bpy, _obj, _action, summary = segmented
+    clips_mod = ext.operators.clips
+    got = clips_mod._behavior_items(None, bpy.context)
+    assert got[0][0] == 'AUTO' and [g[1] for g in got[1:]] == [b["name"] for b in summary["behaviors"]]
+    assert [g[0] for g in got[1:]] == [str(b["number"]) for b in summary["behaviors"]]

@@ -108,3 +108,20 @@ def test_copy_puts_the_whole_string_on_the_clipboard(fresh):
         pytest.skip("this background session has no clipboard (the real-window test copies)")
     assert bpy.ops.bsseg.copy_behavior_string() == {'FINISHED'}
     assert wm.clipboard == json.loads(action["bs_segment_summary"])["behavior_string"]
+
+
+def test_number_of_cuts_reaches_the_core(fresh, ext):
+    bpy = fresh
+    import bs_segment as bs
+    import pytest
+    if "n_cuts" not in bs.PARAMETERS:
+        pytest.skip("this core has no n_cuts parameter")
+    _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    settings = bpy.context.scene.bs_segment
+    settings.n_cuts = 2
+    assert settings.core_params()["n_cuts"] == 2
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert len(json.loads(action["bs_segment_summary"])["cuts"]) == 2
+    settings.n_cuts = 0                                             # automatic again
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert len(json.loads(action["bs_segment_summary"])["cuts"]) == 3
