@@ -244,34 +244,42 @@ def group_clips(phi, bounds, *, penalty):
     """Behaviour id of each clip ``bounds[k] .. bounds[k + 1] - 1``: groups are merged while
     the cheapest merge costs less than ``penalty`` (coding two groups as one is then cheaper
     than the cut between them). Ids count 0, 1, ... in order of first appearance."""
-    sums = [phi[a:b].sum(axis=0) for a, b in zip(bounds[:-1], bounds[1:])]
-    sq = [float(np.einsum("ij,ij->", phi[a:b], phi[a:b])) for a, b in zip(bounds[:-1], bounds[1:])]
-    sizes = [b - a for a, b in zip(bounds[:-1], bounds[1:])]
-    groups = [[k] for k in range(len(sizes))]
+    edges = np.asarray(bounds)
+    cum = np.zeros((phi.shape[0] + 1, phi.shape[1]))
+    np.cumsum(phi, axis=0, out=cum[1:])
+    sums = cum[edges[1:]] - cum[edges[:-1]]            # one row per group
+    sizes = (edges[1:] - edges[:-1]).astype(np.float64)
+    members = [[k] for k in range(sizes.size)]
 
-    def cost(g):
-        s = sum(sums[k] for k in g)
-        m = sum(sizes[k] for k in g)
-        return sum(sq[k] for k in g) - float(s @ s) / m
+    def extra(i, js):
+        """What merging group i with each of groups js adds to the summed cost."""
+        both = sums[js] + sums[i]
+        return ((sums[i] @ sums[i]) / sizes[i] + np.einsum("ij,ij->i", sums[js], sums[js]) / sizes[js]
+                - np.einsum("ij,ij->i", both, both) / (sizes[js] + sizes[i]))
 
-    costs = [cost(g) for g in groups]
-    while len(groups) > 1:
-        best, pair = None, None
-        for i in range(len(groups)):
-            for j in range(i + 1, len(groups)):
-                extra = cost(groups[i] + groups[j]) - costs[i] - costs[j]
-                if best is None or extra < best:
-                    best, pair = extra, (i, j)
-        if best >= penalty:
+    g = sizes.size
+    E = np.full((g, g), np.inf)
+    for i in range(g - 1):
+        E[i, i + 1:] = extra(i, np.arange(i + 1, g))
+    alive = np.ones(g, dtype=bool)
+    while alive.sum() > 1:
+        i, j = np.unravel_index(int(np.argmin(E)), E.shape)
+        if not E[i, j] < penalty:
             break
-        i, j = pair
-        groups[i] = sorted(groups[i] + groups[j])
-        costs[i] = cost(groups[i])
-        del groups[j], costs[j]
-    ids = np.empty(len(sizes), dtype=np.int64)
-    for g in sorted(groups, key=min):
-        ids[g] = sorted(groups, key=min).index(g)
-    return [int(i) for i in ids]
+        sums[i] += sums[j]
+        sizes[i] += sizes[j]
+        members[i] += members[j]
+        alive[j] = False
+        E[j, :] = E[:, j] = np.inf
+        others = np.flatnonzero(alive & (np.arange(g) != i))
+        if others.size:
+            e = extra(i, others)
+            E[i, others[others > i]] = e[others > i]
+            E[others[others < i], i] = e[others < i]
+    ids = np.empty(g, dtype=np.int64)
+    for new, grp in enumerate(sorted((members[k] for k in np.flatnonzero(alive)), key=min)):
+        ids[grp] = new
+    return [int(x) for x in ids]
 
 
 def refine_cuts(Z, cuts, *, window, core_frames, min_size, gap, step=1):
