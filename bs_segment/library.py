@@ -533,6 +533,19 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     if max_memory is None:
         free = available_memory()
         max_memory = int(0.8 * free) if free else None
+    cluster = _DaskClient(dask, jobs) if dask and runner is None else None
+    try:
+        return _run(takes, out, cluster, asf=asf, fps=fps, preset=preset, overrides=overrides, params=params,
+                    jobs=jobs, max_memory=max_memory, explicit_budget=explicit_budget, retry_failed=retry_failed,
+                    progress=progress, quiet=quiet, runner=runner, settings_extra=settings_extra,
+                    outputs=outputs, t_start=t_start)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(takes, out, cluster, *, asf, fps, preset, overrides, params, jobs, max_memory, explicit_budget,
+         retry_failed, progress, quiet, runner, settings_extra, outputs, t_start):
     os.makedirs(out, exist_ok=True)
     lock = _lock(out)
     stream = progress or sys.stderr
@@ -591,9 +604,8 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
             pending = [task for _, task in tasks]
             if runner is not None:
                 runner(pending, on_result, stop.check)
-            elif dask:
-                _run_dask(pending, on_result, stop.check, dask, jobs, max_memory if explicit_budget else None,
-                          params)
+            elif cluster is not None:
+                _run_dask(pending, on_result, stop.check, cluster, max_memory if explicit_budget else None, params)
             else:
                 _run_pool(pending, on_result, stop.check, jobs, max_memory, params)
     except (KeyboardInterrupt, _Interrupted):
@@ -717,12 +729,43 @@ def _child(conn, task):
         conn.close()
 
 
-def _run_pool(tasks, on_result, check, jobs, budget, params):
-    """One forked process per take, ``jobs`` at a time, within ``budget`` bytes (None: no limit)."""
+#: Thread-count variables of the BLAS libraries numpy may use.
+_BLAS_THREADS = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+class _one_blas_thread:
+    """Workers start with one BLAS thread (unless the user set a count): the pool's parallelism is
+    one take per core, and threads started before a fork do not survive into the child."""
+
+    def __enter__(self):
+        self.old = {k: os.environ.get(k) for k in _BLAS_THREADS}
+        for k in _BLAS_THREADS:
+            os.environ.setdefault(k, "1")
+
+    def __exit__(self, *exc):
+        for k, v in self.old.items():
+            if v is None:
+                os.environ.pop(k, None)
+        return False
+
+
+def _context():
+    """Workers are forked from a fork server that has imported the core once (fast starts, a
+    fresh interpreter with the one-thread environment, not a copy of this process), else spawned."""
     import multiprocessing as mp
+
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload([__name__])
+        return ctx
+    return mp.get_context("spawn")
+
+
+def _run_pool(tasks, on_result, check, jobs, budget, params):
+    """One process per take, ``jobs`` at a time, within ``budget`` bytes (None: no limit)."""
     from multiprocessing.connection import wait
 
-    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    ctx = _context()
     queue = deque()
     for task in tasks:
         need = estimate_memory(task.path, params, fps=task.fps)
@@ -739,7 +782,8 @@ def _run_pool(tasks, on_result, check, jobs, budget, params):
                 task, need = queue.popleft()
                 reader, writer = ctx.Pipe(duplex=False)
                 proc = ctx.Process(target=_child, args=(writer, task), daemon=True)
-                proc.start()
+                with _one_blas_thread():
+                    proc.start()
                 writer.close()
                 running[reader] = (proc, task, need)
                 used += need
@@ -770,13 +814,38 @@ def _run_pool(tasks, on_result, check, jobs, budget, params):
             reader.close()
 
 
-def _run_dask(tasks, on_result, check, address, jobs, budget, params):
-    """The same per-take function on a Dask cluster (``"local"``: a LocalCluster of ``jobs`` workers)."""
-    try:
-        from dask.distributed import Client, LocalCluster, as_completed
-    except ImportError:
-        raise BSSegmentError("--dask needs dask.distributed: pip install 'bs_segment[dask]' "
-                             "(or: pip install 'dask[distributed]')") from None
+class _DaskClient:
+    """A ``dask.distributed`` client (``"local"``: on a LocalCluster of ``jobs`` one-thread
+    workers), opened before anything is written so that a bad address changes nothing."""
+
+    def __init__(self, address, jobs):
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise BSSegmentError("--dask needs dask.distributed: pip install 'bs_segment[dask]' "
+                                 "(or: pip install 'dask[distributed]')") from None
+        self.cluster = None
+        if address == "local":
+            self.cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            self.client = Client(self.cluster)
+        else:
+            try:
+                self.client = Client(address, timeout="20s")
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler ({one_line(exc)})") from None
+
+    def close(self):
+        try:
+            self.client.close()
+        finally:
+            if self.cluster is not None:
+                self.cluster.close()
+
+
+def _run_dask(tasks, on_result, check, dask, budget, params):
+    """The same per-take function on the cluster of ``dask`` (a :class:`_DaskClient`)."""
+    from dask.distributed import as_completed
+
     todo = []
     for task in tasks:
         need = estimate_memory(task.path, params, fps=task.fps) if budget is not None else 0
@@ -784,37 +853,22 @@ def _run_dask(tasks, on_result, check, address, jobs, budget, params):
             on_result(task, "refused", _refusal(task, need, budget))
         else:
             todo.append(task)
-    cluster = None
+    client = dask.client
+    futures = {client.submit(segment_task, t, pure=False, key=f"bs_segment-{i}-{t.library['sha256'][:12]}"): t
+               for i, t in enumerate(todo)}
     try:
-        if address == "local":
-            cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
-            client = Client(cluster)
-        else:
-            try:
-                client = Client(address, timeout="20s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler ({one_line(exc)})") from None
-        try:
-            futures = {client.submit(segment_task, t, pure=False, key=f"bs_segment-{i}-{t.library['sha256'][:12]}"): t
-                       for i, t in enumerate(todo)}
-            try:
-                waiting = as_completed(futures)
-                while not waiting.is_empty():
-                    check()
-                    batch = waiting.next_batch(block=False)
-                    if not batch:
-                        time.sleep(0.1)
-                    for fut in batch:
-                        check()
-                        try:
-                            status, payload = fut.result()
-                        except Exception as exc:  # noqa: BLE001 - a lost worker: recorded, tried again next run
-                            status, payload = "lost", f"on the cluster: {one_line(exc)}"
-                        on_result(futures[fut], status, payload)
-            finally:
-                client.cancel(list(futures))
-        finally:
-            client.close()
+        waiting = as_completed(futures)
+        while not waiting.is_empty():
+            check()
+            batch = waiting.next_batch(block=False)
+            if not batch:
+                time.sleep(0.1)
+            for fut in batch:
+                check()
+                try:
+                    status, payload = fut.result()
+                except Exception as exc:  # noqa: BLE001 - a lost worker: recorded, tried again next run
+                    status, payload = "lost", f"on the cluster: {one_line(exc)}"
+                on_result(futures[fut], status, payload)
     finally:
-        if cluster is not None:
-            cluster.close()
+        client.cancel(list(futures))

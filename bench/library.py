@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Library benchmark: takes per minute of ``python -m bs_segment library`` with ``--jobs 1``,
+``--jobs 2`` and a Dask local cluster, on the same generated takes, in one run.
+
+Run from the repository root::
+
+    python3 bench/library.py                          # 40 takes of 2 minutes; jobs 1 and 2; Dask local (2 workers)
+    python3 bench/library.py --takes 10 --seconds 60 --jobs 1,2,4 --no-dask
+
+What is timed:
+
+* Data: ``--takes`` generated takes (``bs_segment.synthetic.write_synthetic_library``: CMU
+  layout, 120 fps, three behaviours in clips of 8-12 s, ``--seconds`` long) written as AMC
+  files beside their ASF into a temporary folder (the writing is not timed).
+* Each row is one ``bs_segment.library.run_library`` call into a fresh output folder with the
+  default preset (what users get): reading every take, hashing it, segmenting it in a worker,
+  writing its report, the index and the clip table. ``jobs N`` starts one process per take
+  (forked from a fork server, one BLAS thread each), N at a time; ``dask local`` starts a ``LocalCluster`` of ``--dask-workers`` one-thread
+  worker processes, and its row includes starting and closing the cluster.
+* ``per minute`` = takes / wall minutes; ``x jobs 1`` is the row's rate over the first row's.
+  Every row's index must equal the first row's (same takes, same cuts and clips): the last
+  column says so.
+
+The machine is shared: the load average (1 min) before each row is printed beside it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, ROOT)
+
+from bs_segment.library import INDEX_NAME, run_library  # noqa: E402
+from bs_segment.synthetic import write_synthetic_library  # noqa: E402
+
+
+def _load():
+    try:
+        return os.getloadavg()[0]
+    except OSError:
+        return float("nan")
+
+
+def _index(out):
+    with open(os.path.join(out, INDEX_NAME), encoding="utf-8") as fh:
+        return fh.read()
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--takes", type=int, default=40)
+    p.add_argument("--seconds", type=float, default=120.0, help="length of each take")
+    p.add_argument("--jobs", default="1,2", help="comma-separated --jobs values")
+    p.add_argument("--dask-workers", type=int, default=2)
+    p.add_argument("--no-dask", action="store_true", help="leave out the Dask local-cluster row")
+    args = p.parse_args(argv)
+    jobs = [int(j) for j in args.jobs.split(",") if j.strip()]
+    dask = not args.no_dask
+    if dask:
+        try:
+            import dask.distributed  # noqa: F401
+        except ImportError:
+            print("dask.distributed is not installed: the Dask row is left out (pip install 'dask[distributed]')")
+            dask = False
+
+    with tempfile.TemporaryDirectory(prefix="bs_segment-library-bench-") as tmp:
+        src = os.path.join(tmp, "takes")
+        t0 = time.perf_counter()
+        written = write_synthetic_library(src, n_takes=args.takes, seconds=args.seconds, seed=100)
+        frames = sum(t.labels.size for _, t in written)
+        print(f"{args.takes} generated takes of {args.seconds:g} s ({frames} frames at 120 fps, "
+              f"{sum(os.path.getsize(p) for p, _ in written) / 2**20:.0f} MB of AMC) written in "
+              f"{time.perf_counter() - t0:.1f} s; {os.cpu_count()} cores, Python {platform.python_version()}")
+        rows = [(f"jobs {j}", dict(jobs=j)) for j in jobs]
+        if dask:
+            rows.append((f"dask local ({args.dask_workers} workers)", dict(jobs=args.dask_workers, dask="local")))
+        print(f"{'run':<26} {'seconds':>8} {'per minute':>11} {'x jobs ' + str(jobs[0]):>10} {'load':>5}  index")
+        first_rate = first_index = None
+        for k, (name, kw) in enumerate(rows):
+            out = os.path.join(tmp, f"out-{k}")
+            load = _load()
+            t = time.perf_counter()
+            res = run_library([src], out, quiet=True, **kw)
+            wall = time.perf_counter() - t
+            if res.interrupted:
+                print(f"{name}: interrupted")
+                return 130
+            if res.failed or len(res.segmented) != args.takes:
+                print(f"{name}: {len(res.failed)} takes failed: {res.failed[:3]}")
+                return 1
+            rate = args.takes / (wall / 60.0)
+            index = _index(out)
+            first_rate = first_rate or rate
+            first_index = first_index or index
+            same = "same" if index == first_index else "DIFFERENT"
+            print(f"{name:<26} {wall:8.1f} {rate:11.1f} {rate / first_rate:10.2f} {load:5.2f}  {same}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
