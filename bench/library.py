@@ -18,6 +18,9 @@ What is timed:
   (forked from a fork server, one BLAS thread each), N at a time; ``dask local`` starts a ``LocalCluster`` of ``--dask-workers`` one-thread
   worker processes, and its row includes starting and closing the cluster.
 * ``per minute`` = takes / wall minutes; ``x jobs 1`` is the row's rate over the first row's.
+  ``take s`` is the mean time of one take inside its worker (read and segment, from the
+  reports' ``timing_s``) and ``busy`` the sum of those over the wall time: how many takes
+  were being worked on at once, on average (at most N; below it when the cores are shared).
   Every row's index must equal the first row's (same takes, same cuts and clips): the last
   column says so.
 
@@ -45,6 +48,17 @@ def _load():
         return os.getloadavg()[0]
     except OSError:
         return float("nan")
+
+
+def _take_seconds(out):
+    import glob
+    import json
+
+    total = []
+    for path in glob.glob(os.path.join(out, "**", "*.amc.json"), recursive=True):
+        with open(path, encoding="utf-8") as fh:
+            total.append(sum(json.load(fh)["timing_s"].values()))
+    return total
 
 
 def _index(out):
@@ -80,7 +94,8 @@ def main(argv=None):
         rows = [(f"jobs {j}", dict(jobs=j)) for j in jobs]
         if dask:
             rows.append((f"dask local ({args.dask_workers} workers)", dict(jobs=args.dask_workers, dask="local")))
-        print(f"{'run':<26} {'seconds':>8} {'per minute':>11} {'x jobs ' + str(jobs[0]):>10} {'load':>5}  index")
+        print(f"{'run':<26} {'seconds':>8} {'per minute':>11} {'x jobs ' + str(jobs[0]):>10} {'take s':>7} "
+              f"{'busy':>5} {'load':>5}  index")
         first_rate = first_index = None
         for k, (name, kw) in enumerate(rows):
             out = os.path.join(tmp, f"out-{k}")
@@ -99,7 +114,9 @@ def main(argv=None):
             first_rate = first_rate or rate
             first_index = first_index or index
             same = "same" if index == first_index else "DIFFERENT"
-            print(f"{name:<26} {wall:8.1f} {rate:11.1f} {rate / first_rate:10.2f} {load:5.2f}  {same}")
+            per_take = _take_seconds(out)
+            print(f"{name:<26} {wall:8.1f} {rate:11.1f} {rate / first_rate:10.2f} "
+                  f"{sum(per_take) / len(per_take):7.2f} {sum(per_take) / wall:5.2f} {load:5.2f}  {same}")
     return 0
 
 

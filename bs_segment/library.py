@@ -40,7 +40,7 @@ import signal
 import sys
 import time
 from collections import deque
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -454,9 +454,6 @@ class LibraryResult:
     def exit_status(self):
         return 130 if self.interrupted else (1 if self.failed else 0)
 
-    def as_dict(self):
-        return asdict(self)
-
 
 class _Interrupted(Exception):
     pass
@@ -525,7 +522,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     out = os.path.abspath(os.fspath(out))
     if os.path.exists(out) and not os.path.isdir(out):
         raise BSSegmentError(f"--out {out}: not a folder")
-    root, takes = find_takes(sources, asf=asf, exclude=out, suffixes=suffixes)
+    _, takes = find_takes(sources, asf=asf, exclude=out, suffixes=suffixes)
     for t in takes:
         if os.path.realpath(t.path).startswith(os.path.realpath(out) + os.sep):
             raise BSSegmentError(f"--out {out} holds the source {t.path}: choose an output folder outside the sources")
@@ -535,7 +532,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
         max_memory = int(0.8 * free) if free else None
     cluster = _DaskClient(dask, jobs) if dask and runner is None else None
     try:
-        return _run(takes, out, cluster, asf=asf, fps=fps, preset=preset, overrides=overrides, params=params,
+        return _run(takes, out, cluster, fps=fps, preset=preset, overrides=overrides, params=params,
                     jobs=jobs, max_memory=max_memory, explicit_budget=explicit_budget, retry_failed=retry_failed,
                     progress=progress, quiet=quiet, runner=runner, settings_extra=settings_extra,
                     outputs=outputs, t_start=t_start)
@@ -544,7 +541,7 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
             cluster.close()
 
 
-def _run(takes, out, cluster, *, asf, fps, preset, overrides, params, jobs, max_memory, explicit_budget,
+def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memory, explicit_budget,
          retry_failed, progress, quiet, runner, settings_extra, outputs, t_start):
     os.makedirs(out, exist_ok=True)
     lock = _lock(out)
