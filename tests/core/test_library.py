@@ -146,7 +146,11 @@ def test_sigint_mid_run_leaves_finished_reports_and_a_valid_index(library, tmp_p
     for take in done:
         json.loads((out / (take + ".json")).read_text())
     assert temp_files(out) == []
-    assert _group_members(proc.pid) == []   # no worker left running
+    # no worker left running (the fork server the workers came from ends when it sees the run gone)
+    deadline = time.monotonic() + 20
+    while _group_members(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _group_members(proc.pid) == []
     r = run(src, "--out", out, "--jobs", 2)
     assert f"{len(takes) - len(done)} segmented, {len(done)} skipped, 1 failed" in r.stdout, r.stdout
 
