@@ -156,9 +156,9 @@ def test_travel_is_the_roots_speed_over_the_floor_and_its_turn_rate():
 
 
 def test_a_behaviour_longer_than_the_search_reach_stays_one_clip(monkeypatch):
-    import bs_segment.pipeline as pipeline
+    import bs_segment.clips as clips
     motion, truth = bs.make_synthetic_take(seed=0, sequence=[0, 1], clip_seconds=(40.0, 40.0), fps=30.0)
-    monkeypatch.setattr(pipeline, "MAX_CLIP_SECONDS", 15.0)   # each behaviour is cut about twice, then joined
+    monkeypatch.setattr(clips, "MAX_CLIP_SECONDS", 15.0)   # each behaviour is cut about twice, then joined
     r = bs.segment(motion)
     assert len(r.cuts) == 1 and abs(r.cuts[0] - truth.cuts[0]) <= 0.5 * motion.fps
     assert [s.behavior for s in r.segments] == [0, 1]

@@ -1,0 +1,110 @@
+"""Clips and behaviours of a motion by the kernel criterion (``change_points.py``).
+
+The rows the criterion sees are the pose, each joint whitened, beside the root's travel over
+the floor; the cuts are the least penalised segmentation at the analysis rate (or exactly
+``n_cuts`` of them, or the caller's), each placed at the source rate; clips coded more
+cheaply together than apart are one behaviour, named by the key word covering most of it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .change_points import cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts, standardize
+from .cuts import Behavior, Segment, covering_word
+from .errors import ParameterError
+from .features import travel_features
+
+__all__ = ["kernel_segments", "cut_features", "joint_groups", "MAX_CLIP_SECONDS"]
+
+
+def joint_groups(names):
+    """Column indices of each joint's channels (``"lfemur.ex"`` -> ``lfemur``), in order."""
+    groups = {}
+    for i, name in enumerate(names):
+        groups.setdefault(name.rsplit(".", 1)[0], []).append(i)
+    return list(groups.values())
+
+
+def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups=None):
+    """Clips and behaviours by the penalised kernel cost (``change_points.py``): the cuts
+    minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
+    source rate, then clips grouped by the same cost."""
+    n, fps = X.shape[0], motion.fps
+    Z = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
+    phi, _ = kernel_features(Z[::step])
+    afps = fps / step
+    penalty = p["cut_penalty"] * afps  # seconds of kernel cost -> samples
+    min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
+    if given is not None:
+        cuts = list(given)
+    else:
+        min_size = max(1, int(np.ceil(min_rows / step)))
+        if p["n_cuts"]:
+            most = phi.shape[0] // min_size - 1
+            if p["n_cuts"] > most:
+                raise ParameterError(f"n_cuts={p['n_cuts']} needs {p['n_cuts'] + 1} clips of at least "
+                                     f"{p['min_segment_seconds']:g} s (min_segment_seconds): the take lasts "
+                                     f"{n / fps:.1f} s, room for at most {max(most, 0)} cuts")
+            coarse = cuts_for_count(phi, n_cuts=p["n_cuts"], min_size=min_size)
+        else:
+            coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size,
+                                    max_size=max(2 * min_size, int(MAX_CLIP_SECONDS * afps)))
+        cuts = [c * step for c in coarse]
+        if p["refine_seconds"] > 0:
+            cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
+                               core_frames=int(round(REFINE_CORE_SECONDS * fps)), min_size=min(min_rows, step * min_size),
+                               gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
+    coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
+    ids = group_clips(phi, coarse_bounds, penalty=penalty)
+    if given is None:  # neighbours of one behaviour (a clip longer than MAX_CLIP_SECONDS) are one clip
+        keep = [k for k in range(len(cuts)) if ids[k] != ids[k + 1]]
+        cuts, ids = [cuts[k] for k in keep], [ids[0]] + [ids[k + 1] for k in keep]
+        ids = _first_use_order(ids)
+    bounds = [0] + list(cuts) + [n]
+    units = [(s.start, s.end, s.word) for s in stretches]
+    segments = [Segment(a, b - 1, bid, None, None) for a, b, bid in zip(bounds[:-1], bounds[1:], ids)]
+    behaviors = []
+    for bid in range(max(ids) + 1):
+        clips = tuple(k for k, i in enumerate(ids) if i == bid)
+        # the behaviour's word: the key word covering most of its frames (or its most frequent letter)
+        words = {}
+        for k in clips:
+            w = covering_word(units, labels, segments[k].start, segments[k].end)
+            words[w] = words.get(w, 0) + segments[k].length
+        word = max(words, key=words.get)
+        behaviors.append(Behavior(bid, word, clips, None))
+    segments = [Segment(s.start, s.end, s.behavior, behaviors[s.behavior].word, None) for s in segments]
+    return segments, behaviors
+
+
+#: The cut search looks this far back for a clip's start: the work per sample stays bounded
+#: inside a long steady behaviour; a longer behaviour is cut there and joined again.
+MAX_CLIP_SECONDS = 60.0
+
+
+def _first_use_order(ids):
+    """Behaviour ids renumbered 0, 1, ... in order of first appearance."""
+    order = {}
+    return [order.setdefault(i, len(order)) for i in ids]
+
+
+#: How far beyond the refinement window each clip's poses are read to place a cut.
+REFINE_CORE_SECONDS = 10.0
+#: A clip's poses "come back" when they are met again at least this much later.
+REFINE_GAP_SECONDS = 0.25
+
+
+def cut_features(motion, X, groups, *, travel_weight):
+    """The rows the cut criterion sees: the pose with each joint whitened
+    (``change_points.standardize``), beside the root's travel over the floor (speed and turn
+    rate, ``features.travel_features``), each standardised and weighted ``travel_weight``
+    pose directions, when the motion has a travelling root."""
+    Z = standardize(X, groups)
+    travel = travel_features(motion) if travel_weight > 0 else None
+    if travel is None:
+        return Z
+    sd = travel.std(axis=0)
+    keep = sd > 0
+    T = (travel[:, keep] - travel[:, keep].mean(axis=0)) / sd[keep]
+    return np.hstack([Z, np.sqrt(travel_weight) * T])
