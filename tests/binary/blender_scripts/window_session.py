@@ -193,9 +193,13 @@ def session():
     # the import dialog draws (its labels) and closes again
     with override(big):
         bpy.ops.bsseg.import_acclaim('INVOKE_DEFAULT')
-    yield 1.0
-    browser = next(((w, a) for w in bpy.context.window_manager.windows for a in w.screen.areas
-                    if a.type == 'FILE_BROWSER'), None)
+    browser = None
+    for _ in range(80):                   # the file browser opens, then draws the operator's options
+        yield 0.25
+        browser = next(((w, a) for w in bpy.context.window_manager.windows for a in w.screen.areas
+                        if a.type == 'FILE_BROWSER'), None)
+        if browser is not None and LOG["drawn"].get("BSSEG_OT_import_acclaim.draw"):
+            break
     LOG["checks"]["import_dialog_opened"] = browser is not None
     if browser is not None:
         if ARGS.shots:
