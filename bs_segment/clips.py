@@ -57,7 +57,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
                                gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
     coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
     ids = group_clips(phi, coarse_bounds, penalty=penalty)
-    if given is None:  # neighbours of one behaviour (a clip longer than MAX_CLIP_SECONDS) are one clip
+    if given is None and not p["n_cuts"]:  # neighbours of one behaviour (a clip cut at MAX_CLIP_SECONDS) join
         keep = [k for k in range(len(cuts)) if ids[k] != ids[k + 1]]
         cuts, ids = [cuts[k] for k in keep], [ids[0]] + [ids[k + 1] for k in keep]
         ids = _first_use_order(ids)

@@ -129,6 +129,8 @@ def test_the_pipeline_is_told_the_count_and_the_shortest_clip():
     motion, truth = bs.make_synthetic_take(seed=0)
     r = bs.segment(motion, n_cuts=2)
     assert len(r.cuts) == 2
+    one, _ = bs.make_synthetic_take(seed=0, sequence=[0], clip_seconds=(30.0, 30.0), fps=30.0)
+    assert len(bs.segment(one, n_cuts=2).cuts) == 2          # asked for, even inside one behaviour
     r = bs.segment(motion, min_segment_seconds=12.0)
     assert all(s.length >= 12.0 * motion.fps for s in r.segments)
     with pytest.raises(ParameterError):
