@@ -239,7 +239,7 @@ def session():
     # Segment again to the end (a picture of the progress on the way)
     gen = wait_modal(big, lambda: bpy.ops.bsseg.segment_action('INVOKE_DEFAULT'), name="segment")
     next(gen)
-    yield 3.0
+    yield 0.6
     LOG["checks"]["progress_seen"] = [j.status() for j in jobs()]
     if ARGS.shots and jobs():
         shot("progress")
