@@ -123,12 +123,15 @@ def test_rerun_skips_everything_and_a_parameter_change_recomputes(library, tmp_p
     assert "0 segmented, 6 skipped, 1 failed" in r.stdout, r.stdout
 
 
-def test_sigint_mid_run_leaves_finished_reports_and_a_valid_index(library, tmp_path):
+@pytest.mark.parametrize("runner", [["--jobs", "1"], ["--dask", "local", "--jobs", "1"]], ids=["pool", "dask"])
+def test_sigint_mid_run_leaves_finished_reports_and_a_valid_index(library, tmp_path, runner):
+    if "--dask" in runner:
+        _dask_or_skip()
     src, takes = library
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "bs_segment", "library", str(src), "--out", str(out),
-                             "--jobs", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+    proc = subprocess.Popen([sys.executable, "-m", "bs_segment", "library", str(src), "--out", str(out), *runner],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             start_new_session=True)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list(out.rglob("*.amc.json"))) < 2:
