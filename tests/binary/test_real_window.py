@@ -91,3 +91,4 @@ def test_importer_frames_the_take_and_the_clip_list_works(session):
     before, after = c["updated_cuts"]
     assert after[:-1] == before[:-1] and after[-1] != before[-1], c["updated_cuts"]   # the moved marker's cut
     assert c["renamed"][0] == "Walk", c["renamed"]
+    assert c["undo_redo_cuts"] == [before, after], c["undo_redo_cuts"]      # Update from Markers: one undo step

@@ -275,6 +275,16 @@ def session():
     after = summary_of(obj)
     LOG["checks"]["updated_cuts"] = [summary["cuts"], after["cuts"]]
     LOG["checks"]["renamed"] = [b["name"] for b in after["behaviors"]]
+    # the modal operators are undo steps like any other: undo goes back to Segment's result
+    with override(big):
+        bpy.ops.ed.undo()
+    yield 0.3
+    undone = summary_of(rig())
+    with override(big):
+        bpy.ops.ed.redo()
+    yield 0.3
+    obj, sc = rig(), bpy.context.scene                 # undo frees the old references
+    LOG["checks"]["undo_redo_cuts"] = [undone["cuts"] if undone else None, summary_of(obj)["cuts"]]
     with override(big, 'UI'):
         bpy.ops.bsseg.preview_behavior(number=1)
         redraw()
