@@ -96,7 +96,9 @@ def main(argv=None):
         sys.exit(f"screenshots: {why}")
     if not (CMU / "86_01.amc").is_file():
         sys.exit(f"screenshots: no CMU data in {CMU}")
-    folder = install(blender, build_zip(blender.new_workdir("dist")))
+    dist = blender.new_workdir("dist")
+    folder = install(blender, build_zip(dist))
+    shutil.rmtree(dist, ignore_errors=True)
     r, log, shots = run_session(blender, folder, shots=True)
     if log is None or log["errors"]:
         sys.exit(f"screenshots: the window session failed\n{(log or {}).get('errors')}\n{r.describe()}")
