@@ -111,6 +111,7 @@ class _BehaviorPanel:
         col = layout.column()
         col.enabled = settings.use_custom
         col.prop(settings, "analysis_fps")
+        col.prop(settings, "cut_penalty")
         col.prop(settings, "neighbor_share")
         col.prop(settings, "theta")
         col.prop(settings, "alpha")

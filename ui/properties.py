@@ -27,6 +27,8 @@ def _on_preset(self, _context):
     self.analysis_fps = float(fps) if fps else 0.0
     if values.get("min_segment_seconds") is not None:
         self.min_segment_seconds = float(values["min_segment_seconds"])
+    if values.get("cut_penalty") is not None:
+        self.cut_penalty = float(values["cut_penalty"])
 
 
 _DEFAULTS = _preset_values("default")
@@ -44,9 +46,9 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         description="Starting values for the analysis: Default is the benchmarked setting, "
                     "Paper the published method as written",
         items=(
-            ('default', "Default", "The benchmarked setting: compares the bones' rotations, ignores pose "
-                                   "groups shorter than 3 s, looks again at long clips and reads each clip's "
-                                   "cycle from its poses"),
+            ('default', "Default", "The benchmarked setting: compares the bones' rotations and how the root "
+                                   "travels, cuts where the clips are told apart best for the price of a cut, "
+                                   "and reads each clip's cycle from its poses"),
             ('paper', "Paper", "The paper's method literally: raw Euler angles at the source rate"),
         ),
         default='default',
@@ -59,7 +61,7 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     min_segment_seconds: FloatProperty(
         name="Shortest Clip",
-        description="A clip shorter than this joins a neighbour; raise it when a behaviour is cut into pieces, "
+        description="No clip is shorter than this; raise it when a behaviour is cut into pieces, "
                     "lower it to keep brief behaviours",
         default=float(_DEFAULTS.get("min_segment_seconds") or 3.0), min=0.0, soft_max=20.0, unit='TIME_ABSOLUTE',
     )
@@ -72,8 +74,15 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     analysis_fps: FloatProperty(
         name="Analysis Rate",
         description="Poses per second the analysis looks at, 1-1000 (0 = every frame of the action); lower is faster",
-        default=120.0, min=0.0, max=1000.0, soft_max=240.0,
+        default=float(_DEFAULTS.get("analysis_fps") or 0.0), min=0.0, max=1000.0, soft_max=240.0,
         update=_on_analysis_fps,
+    )
+    cut_penalty: FloatProperty(
+        name="Cut Price",
+        description="What a cut must save before it is made, in seconds of pose spread (Default preset); "
+                    "higher = fewer, longer clips. Two clips cheaper to describe together than this are also "
+                    "one behaviour",
+        default=float(_DEFAULTS.get("cut_penalty") or 0.8), min=0.001, soft_max=5.0, precision=2,
     )
     neighbor_share: FloatProperty(
         name="Pose Radius",
@@ -114,6 +123,7 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         if self.use_custom:
             params.update(
                 analysis_fps=(self.analysis_fps or None),
+                cut_penalty=self.cut_penalty,
                 neighbor_share=self.neighbor_share / 100.0,
                 theta=self.theta,
                 alpha=self.alpha,

@@ -1,6 +1,8 @@
 """The panels draw the stored results (drawn into a recording layout: no UI headless)."""
 
 import json
+
+import pytest
 import re
 
 import scene_utils as su
@@ -52,7 +54,7 @@ def test_settings_panel_offers_parameters_and_operators(fresh, ext):
     assert lay.operators == ["bsseg.segment_action", "bsseg.clear_segmentation"]
     assert "RigAction" in lay.labels
     expert = _draw(ext, bpy.context, "draw_expert")
-    assert {"use_custom", "analysis_fps", "neighbor_share", "theta", "alpha", "beta"} <= set(expert.props)
+    assert {"use_custom", "analysis_fps", "cut_penalty", "neighbor_share", "theta", "alpha", "beta"} <= set(expert.props)
     panels = ext.ui.panels
     assert [c.bl_options for c in panels.classes if c.__name__.endswith("_expert")] == [{'DEFAULT_CLOSED'}] * 2
     # every label a user reads is plain language, and every property says what it does
@@ -112,10 +114,6 @@ def test_copy_puts_the_whole_string_on_the_clipboard(fresh):
 
 def test_number_of_cuts_reaches_the_core(fresh, ext):
     bpy = fresh
-    import bs_segment as bs
-    import pytest
-    if "n_cuts" not in bs.PARAMETERS:
-        pytest.skip("this core has no n_cuts parameter")
     _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
     settings = bpy.context.scene.bs_segment
     settings.n_cuts = 2
@@ -125,3 +123,18 @@ def test_number_of_cuts_reaches_the_core(fresh, ext):
     settings.n_cuts = 0                                             # automatic again
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
     assert len(json.loads(action["bs_segment_summary"])["cuts"]) == 3
+
+
+def test_the_cut_price_is_the_presets_until_expert_values_are_used(fresh, ext):
+    bpy = fresh
+    import bs_segment as bs
+    settings = bpy.context.scene.bs_segment
+    assert settings.cut_penalty == pytest.approx(bs.PRESETS["default"]["cut_penalty"])
+    assert settings.analysis_fps == pytest.approx(bs.PRESETS["default"]["analysis_fps"])
+    settings.cut_penalty = 5.0
+    assert "cut_penalty" not in settings.core_params()                # the preset's own price
+    settings.use_custom = True
+    assert settings.core_params()["cut_penalty"] == pytest.approx(5.0)
+    _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}            # a high price: fewer cuts than 3
+    assert len(json.loads(action["bs_segment_summary"])["cuts"]) < 3
