@@ -155,14 +155,28 @@ def segments_from_cuts(n, cuts, stretches, lone, labels):
     """Segments between cuts with behaviour ids (see module docstring)."""
     bounds = [0] + list(cuts) + [n]
     units = [(s.start, s.end, s.word) for s in stretches] + [(r.start, r.end, r.letter) for r in lone]
+    # per segment only the units that overlap it and the windows that start in it, found with
+    # array masks but kept in list order (same words, same ties, same means): a long take has
+    # thousands of each, and every segment scanning every one was quadratic
+    u_start = np.array([u[0] for u in units], dtype=np.int64)
+    u_end = np.array([u[1] for u in units], dtype=np.int64)
+    windows = {}
+    for st in stretches:
+        w = windows.setdefault(frozenset(st.word), ([], []))
+        w[0].extend(st.windows)
+        w[1].extend(st.window_starts)
+    windows = {k: (np.asarray(L, dtype=float), np.asarray(t)) for k, (L, t) in windows.items()}
     ids = {}
     segments = []
     for a, b in zip(bounds[:-1], bounds[1:]):
-        word = covering_word(units, labels, a, b - 1)
+        near = np.flatnonzero((u_start <= b - 1) & (u_end >= a))
+        word = covering_word([units[i] for i in near], labels, a, b - 1)
         key = frozenset(word)
         if key not in ids:
             ids[key] = len(ids)
-        segments.append(Segment(a, b - 1, ids[key], word, mean_or_none(window_lengths(stretches, word, a, b - 1))))
+        L, t = windows.get(key, (np.empty(0), np.empty(0)))
+        inside = L[(t >= a) & (t <= b - 1)] if word else L[:0]
+        segments.append(Segment(a, b - 1, ids[key], word, mean_or_none(list(inside))))
     behaviors = []
     for key, bid in ids.items():
         clips = tuple(i for i, s in enumerate(segments) if s.behavior == bid)
