@@ -24,6 +24,7 @@ What is timed:
   --factory-startup --python bench/speed.py -- --child ...`` on a copy of ``bs_segment/``.
   Its peak memory is the Blender process's (Blender itself included; the resident size just
   before the call is in the JSON).
+* ``default`` rows alone for ``--default-sizes`` (default 432,000 frames: an hour at 120 fps).
 * ``cluster@R`` rows (``--cluster-sizes``, ``--cluster-rates``, default 432,000 frames at
   120/60/30/15 fps): the features and the density-peaks clustering alone, configured as the
   default preset configures it at analysis rate ``R`` (hour-long takes; the string analysis
@@ -653,6 +654,8 @@ def main(argv=None):
                     help="sizes (of --sizes) whose default row also runs in the real Blender binary ('' for none)")
     ap.add_argument("--binary-naive-max", type=int, default=10000,
                     help="run the full-matrix one in the binary up to this many points")
+    ap.add_argument("--default-sizes", default="432000",
+                    help="more sizes with only the default preset's row (what users get; '' for none)")
     ap.add_argument("--cluster-sizes", default="432000", help="frames of the clustering-only rows ('' for none)")
     ap.add_argument("--cluster-rates", default="120,60,30,15", help="analysis rates of the clustering-only rows")
     ap.add_argument("--io-minutes", type=float, default=10.0, help="minutes of the Blender read/write row (0: none)")
@@ -678,6 +681,7 @@ def main(argv=None):
     sizes = ints(args.sizes)
     binary_sizes = set(ints(args.binary_sizes))
     cluster_sizes = ints(args.cluster_sizes)
+    default_sizes = [n for n in ints(args.default_sizes) if n not in sizes]
     cluster_rates = [float(x) for x in args.cluster_rates.split(",") if x.strip()]
     io_frames = int(round(args.io_minutes * 60 * FPS))
     configs = row_configs(args.preset)
@@ -713,7 +717,7 @@ def main(argv=None):
     results = []
     with tempfile.TemporaryDirectory(prefix="bs-speed-") as tmp:
         tmp = Path(tmp)
-        top = max(sizes + cluster_sizes + [args.check_size, io_frames])
+        top = max(sizes + default_sizes + cluster_sizes + [args.check_size, io_frames])
         vals_path = tmp / "take.npy"
         np.save(vals_path, make_take_values(top, args.seed))
 
@@ -779,6 +783,9 @@ def main(argv=None):
                 measure(n, kind, preset, kw, "pip", args.naive_max)
                 if kind == "default" and n in binary_sizes and not no_binary:
                     measure(n, kind, preset, kw, "binary", args.binary_naive_max)
+        if "default" in configs:
+            for n in default_sizes:
+                measure(n, "default", *configs["default"], "pip", args.naive_max)
         for n in cluster_sizes:
             for rate in cluster_rates:
                 measure(n, f"cluster@{rate:g}", "default", {"analysis_fps": rate}, "pip", 0, cluster_only=True)
@@ -867,7 +874,8 @@ def main(argv=None):
                   f"({a['cpu_s']:.2f} s CPU, clustering {a['timing_s'].get('clustering', float('nan')):.2f} s) at "
                   f"load {a['load1']:.2f}: {'met' if a['wall_s'] < goal else 'NOT met'}")
         if n == 432000:
-            print(f"target: 432,000 frames under 60 s and 2 GB, {r['row']} ({r['points']} points): "
+            print(f"target: 432,000 frames under 60 s and 2 GB, {r['row']} ({r['points']} points, "
+                  f"{r['analysis_fps']:g} fps): "
                   f"{a['wall_s']:.1f} s, {a['peak_mb']:.0f} MB at load {a['load1']:.2f}: "
                   f"{'met' if a['wall_s'] < 60 and a['peak_mb'] < 2048 else 'NOT met'}"
                   + (" (clustering only)" if r["row"].startswith("cluster") else ""))
