@@ -16,8 +16,9 @@ JOINT_KINDS = ("euler", "quaternion", "axis_angle", "translation", "raw")
 
 #: Source frame rates a motion may have, in frames per second.
 FPS_RANGE = (1.0, 10000.0)
-#: Largest magnitude of a value: beyond it squared frame distances overflow to infinity.
-MAX_ABS_VALUE = 1e100
+#: Largest magnitude of a value: frame distances are computed in single precision, whose
+#: squares (summed over a few hundred channels) overflow past about 1e18.
+MAX_ABS_VALUE = 1e15
 
 
 def check_fps(fps, what="frame rate"):
