@@ -24,7 +24,10 @@ What is timed:
   Every row's index must equal the first row's (same takes, same cuts and clips): the last
   column says so.
 
-The machine is shared: the load average (1 min) before each row is printed beside it.
+The machine is shared: the load average (1 min) before each row is printed beside it, and a
+baseline first times one take read and segmented by a bare process alone and by two such
+processes at once (no library code): when two at once are slower each, the cores are not free
+and no runner can scale there.
 """
 
 from __future__ import annotations
@@ -48,6 +51,20 @@ def _load():
         return os.getloadavg()[0]
     except OSError:
         return float("nan")
+
+
+_BARE = ("import sys, time; sys.path.insert(0, sys.argv[1]); import bs_segment as bs; t = time.perf_counter(); "
+         "bs.segment(bs.read_motion(sys.argv[2])); print(time.perf_counter() - t)")
+
+
+def _bare(path, n):
+    """Seconds of one take read and segmented by each of ``n`` bare processes started at once."""
+    import subprocess
+
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1", MKL_NUM_THREADS="1")
+    procs = [subprocess.Popen([sys.executable, "-c", _BARE, ROOT, path], stdout=subprocess.PIPE, text=True, env=env)
+             for _ in range(n)]
+    return [float(p.communicate()[0]) for p in procs]
 
 
 def _take_seconds(out):
@@ -91,6 +108,10 @@ def main(argv=None):
         print(f"{args.takes} generated takes of {args.seconds:g} s ({frames} frames at 120 fps, "
               f"{sum(os.path.getsize(p) for p, _ in written) / 2**20:.0f} MB of AMC) written in "
               f"{time.perf_counter() - t0:.1f} s; {os.cpu_count()} cores, Python {platform.python_version()}")
+        alone = _bare(written[0][0], 1)[0]
+        pair = _bare(written[0][0], 2)
+        print(f"baseline: one take in a bare process {alone:.2f} s alone, {sum(pair) / 2:.2f} s each with two at once "
+              f"(load {_load():.2f})")
         rows = [(f"jobs {j}", dict(jobs=j)) for j in jobs]
         if dask:
             rows.append((f"dask local ({args.dask_workers} workers)", dict(jobs=args.dask_workers, dask="local")))
