@@ -405,9 +405,7 @@ def cutoff_distance(X, v, *, alpha=1.0, beta=1.0, neighbor_share=0.01, _space=No
     evenly spaced points to every other point (a deterministic sample of 2,000 x n
     pairs, spread over the whole take). When that quantile is 0 (more than the share of
     pairs are exact repeats, as in an animator's keyed loop), the quantile of the
-    distances above rounding noise (a millionth of the median distance) is used. Also tried: the median distance to the
-    ``neighbor_share * n``-th neighbour (robust to a long held pose); on CMU 86 it cut
-    the default's micro P/R from 0.80/0.80 to at best 0.67/0.60, so it is not offered.
+    distances above rounding noise (a millionth of the median distance) is used.
 
     Above 2,000 points only the sampled pairs near the quantile are computed and held
     (``_cutoff_pruned``): the same value, in memory that grows with ``n`` times the share.
