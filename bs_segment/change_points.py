@@ -133,10 +133,11 @@ def _trace(back, n):
 def penalized_cuts(phi, *, penalty, min_size, max_size=None):
     """Cut samples minimising the summed clip costs plus ``penalty`` per cut (exact).
 
-    Every clip lasts ``min_size`` samples or more and, when ``max_size`` is given, at most
-    that many (a bound on the work per sample: the pruning keeps every start alive inside
-    one long steady behaviour). A take shorter than two clips has no cut. Returns the
-    samples where a new clip starts, sorted.
+    Every clip lasts ``min_size`` samples or more. ``max_size`` bounds how far back a clip's
+    start is searched (the pruning keeps every start alive inside one long steady behaviour,
+    so the work per sample would grow with it); a cut that bound forced, one that does not
+    save its penalty, is taken out again afterwards, cheapest first. A take shorter than two
+    clips has no cut. Returns the samples where a new clip starts, sorted.
     """
     n = phi.shape[0]
     _check(n, min_size)
@@ -161,7 +162,24 @@ def penalized_cuts(phi, *, penalty, min_size, max_size=None):
         # a start whose best cost already exceeds F[e] can never win later (the cost never
         # grows by splitting a clip), so it is dropped; the pruning keeps the optimum
         alive = alive[total - penalty <= F[e]]
-    return _trace(back, n)
+    cuts = _trace(back, n)
+    return _unforced(phi, cuts, penalty) if max_size is not None else cuts
+
+
+def _unforced(phi, cuts, penalty):
+    """``cuts`` without those that save less than ``penalty`` (cheapest first, one at a time)."""
+    cost = _Costs(phi)
+    cuts = list(cuts)
+    while cuts:
+        b = np.array([0] + cuts + [phi.shape[0]])
+        one = np.array([cost(b[k:k + 1], b[k + 1])[0] for k in range(b.size - 1)])
+        joined = np.array([cost(b[k - 1:k], b[k + 1])[0] for k in range(1, b.size - 1)])
+        saved = joined - one[:-1] - one[1:]
+        k = int(np.argmin(saved))
+        if saved[k] >= penalty:
+            break
+        del cuts[k]
+    return cuts
 
 
 def cuts_for_count(phi, *, n_cuts, min_size):

@@ -57,10 +57,6 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
                                gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
     coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
     ids = group_clips(phi, coarse_bounds, penalty=penalty)
-    if given is None and not p["n_cuts"]:  # neighbours of one behaviour (a clip cut at MAX_CLIP_SECONDS) join
-        keep = [k for k in range(len(cuts)) if ids[k] != ids[k + 1]]
-        cuts, ids = [cuts[k] for k in keep], [ids[0]] + [ids[k + 1] for k in keep]
-        ids = _first_use_order(ids)
     bounds = [0] + list(cuts) + [n]
     units = [(s.start, s.end, s.word) for s in stretches]
     segments = [Segment(a, b - 1, bid, None, None) for a, b, bid in zip(bounds[:-1], bounds[1:], ids)]
@@ -79,14 +75,8 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
 
 
 #: The cut search looks this far back for a clip's start: the work per sample stays bounded
-#: inside a long steady behaviour; a longer behaviour is cut there and joined again.
+#: inside a long steady behaviour (``change_points.penalized_cuts``, ``max_size``).
 MAX_CLIP_SECONDS = 60.0
-
-
-def _first_use_order(ids):
-    """Behaviour ids renumbered 0, 1, ... in order of first appearance."""
-    order = {}
-    return [order.setdefault(i, len(order)) for i in ids]
 
 
 #: How far beyond the refinement window each clip's poses are read to place a cut.
