@@ -175,6 +175,21 @@ def _props(id_data, only=""):
             for k in id_data.keys() if k.startswith(only)}
 
 
+def undo_redo_round_trip(bpy, run, message):
+    """``run()`` (an operator call) is one undo step: undo gives back the state before it, redo
+    the state after. Returns ``(before, after)``."""
+    before = snapshot(bpy)
+    assert run() == {'FINISHED'}
+    bpy.ops.ed.undo_push(message=message)
+    after = snapshot(bpy)
+    assert after != before
+    assert bpy.ops.ed.undo() == {'FINISHED'}
+    assert snapshot(bpy) == before
+    assert bpy.ops.ed.redo() == {'FINISHED'}
+    assert snapshot(bpy) == after
+    return before, after
+
+
 def snapshot(bpy):
     """Everything the extension could write, as plain values (for 'nothing changed' checks)."""
     state = {"scenes": {}, "objects": {}, "actions": {}}

@@ -102,15 +102,7 @@ def test_update_is_one_undo_step(segmented):
     cuts = _summary(action)["cuts"]
     next(m for m in su.own_markers(scene.timeline_markers) if m.frame == cuts[1]).frame += 25
     bpy.ops.ed.undo_push(message="move marker")
-    before = su.snapshot(bpy)
-    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
-    bpy.ops.ed.undo_push(message="Update from Markers")
-    after = su.snapshot(bpy)
-    assert after != before
-    assert bpy.ops.ed.undo() == {'FINISHED'}
-    assert su.snapshot(bpy) == before
-    assert bpy.ops.ed.redo() == {'FINISHED'}
-    assert su.snapshot(bpy) == after
+    su.undo_redo_round_trip(bpy, bpy.ops.bsseg.update_from_markers, "Update from Markers")
 
 
 def test_rename_is_carried_into_track_strips_markers_and_survives_a_rerun(segmented):

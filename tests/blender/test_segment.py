@@ -116,15 +116,7 @@ def test_segment_is_one_undo_step(fresh, truth_take):
     bpy.ops.ed.undo_push(message="rig built")
     bpy.context.scene.timeline_markers.new("user", frame=5)
     bpy.ops.ed.undo_push(message="user marker")
-    before = su.snapshot(bpy)
-    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
-    bpy.ops.ed.undo_push(message="Segment Behaviours")
-    after = su.snapshot(bpy)
-    assert after != before
-    assert bpy.ops.ed.undo() == {'FINISHED'}
-    assert su.snapshot(bpy) == before
-    assert bpy.ops.ed.redo() == {'FINISHED'}
-    assert su.snapshot(bpy) == after
+    before, after = su.undo_redo_round_trip(bpy, bpy.ops.bsseg.segment_action, "Segment Behaviours")
     assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
     bpy.ops.ed.undo_push(message="Clear Segmentation")
     assert su.snapshot(bpy) == before
