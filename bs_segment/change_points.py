@@ -3,7 +3,7 @@
 A clip is coded by how far its poses lie from the clip's own mean in a Gaussian-kernel
 feature space (the kernel change-point cost of Harchaoui & Cappé 2007, Arlot et al. 2019):
 
-    cost(s, e) = (e - s) - |sum_{s <= i < e} phi(x_i)|^2 / (e - s)
+    cost(s, e) = sum_{s <= i < e} |phi(x_i)|^2 - |sum_{s <= i < e} phi(x_i)|^2 / (e - s)
 
 which is zero for a clip that repeats one pose and grows with the clip's spread; two
 behaviours in one clip spread it more than each alone. A segmentation's cost is the sum
@@ -17,9 +17,10 @@ Every clip is at least ``min_size`` samples long.
 ``phi`` is an explicit feature map of the kernel ``exp(-|a - b|^2 / h^2)`` (Nyström,
 Williams & Seeger 2001, on evenly spaced landmark samples), so each clip's cost comes from
 cumulative sums in O(landmarks) and no n x n matrix is held. Poses are standardised per
-joint (each joint's channels whitened together) and ``h^2`` is the median squared distance between poses (the usual median
-heuristic), so the criterion has no unit and no skeleton size in it: ``penalty`` is in
-samples of kernel cost, and the pipeline gives it in seconds.
+joint (each joint's channels whitened together, :func:`standardize`) and ``h^2`` is the
+median squared distance between poses (the usual median heuristic), so the criterion has
+no unit and no skeleton size in it: ``penalty`` is in samples of kernel cost, and the
+pipeline gives it in seconds.
 
 The same criterion groups the clips (:func:`group_clips`): two clips (or groups) are one
 behaviour when coding them together costs less than ``penalty`` more than coding them
@@ -36,14 +37,16 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips", "refine_cuts"]
+__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips",
+           "refine_cuts"]
 
 #: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
 N_LANDMARKS = 256
 #: A joint's direction whose variance is below this share of its largest is noise (a hinge's
 #: rotation vector moves along one axis; the other two only carry rounding).
 RELATIVE_FLOOR = 1e-2
-#: A clip's reach: this share of its poses come back at least this near (refine_cuts).
+#: A clip's reach (refine_cuts): the distance within which this share of its frames find
+#: one of its poses again.
 REACH_QUANTILE = 0.9
 #: Pairs of poses sampled for the median-distance bandwidth.
 _BANDWIDTH_SAMPLE = 2000

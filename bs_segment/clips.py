@@ -53,7 +53,8 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
         cuts = [c * step for c in coarse]
         if p["refine_seconds"] > 0:
             cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
-                               core_frames=int(round(REFINE_CORE_SECONDS * fps)), min_size=min(min_rows, step * min_size),
+                               core_frames=int(round(REFINE_CORE_SECONDS * fps)),
+                               min_size=min(min_rows, step * min_size),
                                gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
     coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
     ids = group_clips(phi, coarse_bounds, penalty=penalty)
