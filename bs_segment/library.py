@@ -35,6 +35,7 @@ import csv
 import hashlib
 import io
 import json
+import logging
 import os
 import signal
 import sys
@@ -823,7 +824,10 @@ class _DaskClient:
                                  "(or: pip install 'dask[distributed]')") from None
         self.cluster = None
         if address == "local":
-            self.cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None)
+            # the workers' own logs stay quiet: a worker whose scheduler closes first (Ctrl-C)
+            # would print its heartbeat's traceback; a take that fails is recorded anyway
+            self.cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=True, dashboard_address=None,
+                                        silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
         else:
             try:
