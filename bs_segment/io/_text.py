@@ -41,6 +41,20 @@ def _read_bounded(fh, p):
     return b"".join(parts)
 
 
+def read_file(path, read):
+    """``read(fh)`` on ``path`` opened for binary reading; a missing file, a folder or an
+    unreadable file is a MotionFileError that says which."""
+    try:
+        with open(path, "rb") as fh:
+            return read(fh)
+    except FileNotFoundError:
+        raise MotionFileError(path, "no such file") from None
+    except IsADirectoryError:
+        raise MotionFileError(path, "is a directory, not a file") from None
+    except OSError as exc:
+        raise MotionFileError(path, f"cannot read: {exc.strerror or exc}") from None
+
+
 def read_lines(path):
     """Return ``[(lineno, text), ...]`` of a text file (CRLF or LF), 1-based line numbers.
 
@@ -48,15 +62,7 @@ def read_lines(path):
     (:data:`MAX_TEXT_BYTES`) or line (:data:`MAX_LINE_CHARS`).
     """
     p = os.fspath(path)
-    try:
-        with open(p, "rb") as fh:
-            data = _read_bounded(fh, p)
-    except FileNotFoundError:
-        raise MotionFileError(p, "no such file") from None
-    except IsADirectoryError:
-        raise MotionFileError(p, "is a directory, not a file") from None
-    except OSError as exc:
-        raise MotionFileError(p, f"cannot read: {exc.strerror or exc}") from None
+    data = read_file(p, lambda fh: _read_bounded(fh, p))
     text = data.decode("utf-8", errors="replace")
     del data
     if not text.strip():

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import MotionError, MotionFileError
 from ..motion import MAX_ABS_VALUE, Motion, check_fps
-from ._text import is_number, read_lines
+from ._text import is_number, read_file, read_lines
 
 __all__ = ["read_array"]
 
@@ -42,15 +42,7 @@ def _npy_header(fh, path):
 
 
 def _read_npy(path):
-    try:
-        with open(path, "rb") as fh:
-            shape, dtype = _npy_header(fh, path)
-    except FileNotFoundError:
-        raise MotionFileError(path, "no such file") from None
-    except IsADirectoryError:
-        raise MotionFileError(path, "is a directory, not a file") from None
-    except OSError as exc:
-        raise MotionFileError(path, f"cannot read: {exc.strerror or exc}") from None
+    shape, dtype = read_file(path, lambda fh: _npy_header(fh, path))
     if len(shape) != 2 or shape[0] == 0 or shape[1] == 0:
         raise MotionFileError(path, f"expected a 2-D array of at least one frame and one channel "
                                     f"(frames x channels), got shape {tuple(shape)}")
