@@ -124,16 +124,15 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     if np.ptp(X[::step], axis=0).max() <= 1e-9:  # a view: no copy
         raise MotionError("the pose never changes: nothing to segment")
     t1 = time.perf_counter()
-    top = _read_motion(X, motion.fps, step, p, min_cluster_seconds=p["min_cluster_seconds"],
-                       progress=lambda f, m: report(0.8 * f, m))
+    top = _read_string(X, motion.fps, step, p, progress=lambda f, m: report(0.8 * f, m))
     t2 = time.perf_counter()
     res, labels, runs, words, stretches = top.clustering, top.labels, top.runs, top.words, top.stretches
+    report(0.8, "cuts")
     if cuts is not None or p["analysis"] == "kernel":
-        report(0.8, "cuts")
         segments, behaviors = kernel_segments(motion, X, step, p, labels, stretches, cuts,
                                               groups=joint_groups(names))
     else:
-        segments, behaviors = top.segments, top.behaviors
+        segments, behaviors = segments_from_cuts(n, top.paper_cuts, stretches, top.lone, labels)
     t3 = time.perf_counter()
     if p["cycle_rule"] == "self_similarity":
         report(0.9, "cycles")
@@ -170,43 +169,37 @@ def check_cuts(cuts, n_frames):
 
 @dataclass
 class _Reading:
-    """Clustering and string analysis of one stretch of frames (sample indices from its start)."""
+    """The take read as a Behavior String: the clustering, letters per source frame, runs,
+    key words and the key words' stretches."""
 
-    features: np.ndarray  # analysis-rate rows the clustering saw
-    speed: np.ndarray
     clustering: object
     centers: np.ndarray
     labels: np.ndarray
     runs: list
     words: list
-    segments: list
-    behaviors: list
     stretches: list
+    lone: list  # long lone letters (the paper's cut rule)
+    paper_cuts: list  # where the paper's rule cuts (Section IV.B)
 
 
-def _read_motion(X, fps, step, p, *, min_cluster_seconds, d_c=None, progress=None):
-    """Density peaks on ``X[::step]`` (``d_c`` given, or by the preset's rule), then the
-    Behavior String, key words and segments."""
+def _read_string(X, fps, step, p, *, progress=None):
+    """Density peaks on ``X[::step]``, then the Behavior String, key words and their stretches."""
     n = X.shape[0]
     Xa = X[::step]
-    v = speed(Xa)
     afps = fps / step
     share = max(p["neighbor_share"], min(0.25, p["min_neighbors"] / Xa.shape[0]))
     dp = DensityPeaks(alpha=p["alpha"], beta=p["beta"], neighbor_share=share,
                       theta=p["theta"], max_centers=p["max_centers"], block=p["block"],
                       center_rule=p["center_rule"], min_delta=p["min_delta"], min_density=p["min_density"],
-                      min_cluster_size=max(1, int(round(min_cluster_seconds * afps))), d_c=d_c)
-    res = dp.fit(Xa, v, progress=progress)
+                      min_cluster_size=max(1, int(round(p["min_cluster_seconds"] * afps))))
+    res = dp.fit(Xa, speed(Xa), progress=progress)
     la, old_of_new = letters_by_first_use(res.labels)
     centers = _centers_in_letter_order(res, old_of_new)
-    idx = np.minimum((np.arange(n) + step // 2) // step, la.size - 1)
-    labels = la[idx]
+    labels = la[np.minimum((np.arange(n) + step // 2) // step, la.size - 1)]
     runs = runs_from_labels(labels)
     words = key_words([r.letter for r in runs], min_count=p["min_word_count"])
-    lone_frames = p["lone_letter_seconds"] * fps
-    cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=lone_frames)
-    segments, behaviors = segments_from_cuts(n, cuts, stretches, lone, labels)
-    return _Reading(Xa, v, res, centers, labels, runs, words, segments, behaviors, stretches)
+    cuts, stretches, lone = cut_points(runs, [w.word for w in words], lone_frames=p["lone_letter_seconds"] * fps)
+    return _Reading(res, centers, labels, runs, words, stretches, lone, cuts)
 
 
 def _centers_in_letter_order(res, old_of_new):
