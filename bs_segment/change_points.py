@@ -166,20 +166,21 @@ def penalized_cuts(phi, *, penalty, min_size, max_size=None):
         # grows by splitting a clip), so it is dropped; the pruning keeps the optimum
         alive = alive[total - penalty <= F[e]]
     cuts = _trace(back, n)
-    return _unforced(phi, cuts, penalty) if max_size is not None else cuts
+    return _drop_cheapest(phi, cuts, below=penalty) if max_size is not None else cuts
 
 
-def _unforced(phi, cuts, penalty):
-    """``cuts`` without those that save less than ``penalty`` (cheapest first, one at a time)."""
+def _drop_cheapest(phi, cuts, *, below=np.inf, keep=0):
+    """``cuts`` without, one at a time and cheapest first, those that save less than
+    ``below``, while more than ``keep`` remain."""
     cost = _Costs(phi)
     cuts = list(cuts)
-    while cuts:
+    while len(cuts) > keep:
         b = np.array([0] + cuts + [phi.shape[0]])
         one = np.array([cost(b[k:k + 1], b[k + 1])[0] for k in range(b.size - 1)])
         joined = np.array([cost(b[k - 1:k], b[k + 1])[0] for k in range(1, b.size - 1)])
         saved = joined - one[:-1] - one[1:]
         k = int(np.argmin(saved))
-        if saved[k] >= penalty:
+        if saved[k] >= below:
             break
         del cuts[k]
     return cuts
@@ -251,14 +252,8 @@ def _count_by_penalty(phi, *, n_cuts, min_size, rounds=40):
                 best = cuts
         else:
             hi = mid
-    cuts = list(best if best is not None else penalized_cuts(phi, penalty=lo, min_size=min_size))
-    n = phi.shape[0]
-    while len(cuts) > n_cuts:
-        b = [0] + cuts + [n]
-        costs = segment_costs(phi, b)
-        merged = [segment_costs(phi, [b[k - 1], b[k + 1]])[0] - costs[k - 1] - costs[k] for k in range(1, len(b) - 1)]
-        del cuts[int(np.argmin(merged))]
-    return cuts
+    cuts = best if best is not None else penalized_cuts(phi, penalty=lo, min_size=min_size)
+    return _drop_cheapest(phi, cuts, keep=n_cuts)
 
 
 def group_clips(phi, bounds, *, penalty):
