@@ -22,7 +22,7 @@ from bs_segment.presets import PRESETS
 
 #: Our values searched on each fold (the shipped default is one of them).
 OUR_GRID = {
-    "cut_penalty": (0.53, 0.67, 0.8, 0.93, 1.07),
+    "cut_penalty": (0.5, 0.6, 0.7, 0.8, 0.9, 1.0),
     "refine_seconds": (0.25, 0.5, 1.0),
     "travel_weight": (0.0, 1.0, 3.0, 9.0),
 }

@@ -14,13 +14,16 @@ Killick et al. 2012, which keeps it exact); asked for ``n_cuts`` cuts, the DP ke
 row per cut count instead and returns the best segmentation with exactly that many.
 Every clip is at least ``min_size`` samples long.
 
-``phi`` is an explicit feature map of the kernel ``exp(-|a - b|^2 / h^2)`` (Nyström,
-Williams & Seeger 2001, on evenly spaced landmark samples), so each clip's cost comes from
-cumulative sums in O(landmarks) and no n x n matrix is held. Poses are standardised per
-joint (each joint's channels whitened together, :func:`standardize`) and ``h^2`` is the
-median squared distance between poses (the usual median heuristic), so the criterion has
-no unit and no skeleton size in it: ``penalty`` is in samples of kernel cost, and the
-pipeline gives it in seconds.
+``phi`` is an explicit feature map of the kernel (Nyström, Williams & Seeger 2001, on
+evenly spaced landmark samples), so each clip's cost comes from cumulative sums in
+O(landmarks) and no n x n matrix is held. The kernel is the mean over the skeleton's joints
+of each joint's own Gaussian kernel ``exp(-|a_j - b_j|^2 / h_j^2)`` (:func:`kernel_features`):
+two poses are as alike as the share of joints in alike poses, so a change of one limb
+moves it by that limb's share, where one Gaussian over every joint's directions at once
+sees most pairs of poses near the median distance. Each joint's channels are whitened
+together (:func:`standardize`) and ``h_j^2`` is that joint's median squared distance
+between poses (the usual median heuristic), so the criterion has no unit and no skeleton
+size in it: ``penalty`` is in samples of kernel cost, and the pipeline gives it in seconds.
 
 The same criterion groups the clips (:func:`group_clips`): two clips (or groups) are one
 behaviour when coding them together costs less than ``penalty`` more than coding them
@@ -49,52 +52,88 @@ RELATIVE_FLOOR = 1e-2
 #: one of its poses again.
 REACH_QUANTILE = 0.9
 #: Pairs of poses sampled for the median-distance bandwidth.
-_BANDWIDTH_SAMPLE = 2000
+_BANDWIDTH_SAMPLE = 500
 
 
-def standardize(X, groups=None):
+def standardize(X, groups=None, *, blocks=False):
     """Centred rows with each group of columns (a joint's channels) whitened by its own
     covariance, so every direction a joint moves in weighs the same (per column: the
     z-score). Whitening a joint as a whole, not per channel, keeps the distances when the
-    joint's rest frame turns its rotation vectors. Directions that never move are dropped."""
+    joint's rest frame turns its rotation vectors. Directions that never move are dropped.
+
+    With ``blocks=True``, also the output columns of each group that kept any (a joint that
+    never moves has none), in order: ``(Z, blocks)``."""
     X = np.asarray(X, dtype=np.float64)
     X = X - X.mean(axis=0)
     groups = [[i] for i in range(X.shape[1])] if groups is None else groups
     tiny = 1e-12 * max(float(np.abs(X).max()) if X.size else 0.0, 1.0)
-    parts = []
+    parts, out_blocks, at = [], [], 0
     for g in groups:
         w, V = np.linalg.eigh(np.atleast_2d(np.cov(X[:, g], rowvar=False, bias=True)))
         keep = w > max(tiny * tiny, RELATIVE_FLOOR * w.max())
         if keep.any():
             parts.append(X[:, g] @ (V[:, keep] / np.sqrt(w[keep])))
-    return np.hstack(parts) if parts else X[:, :0]
+            out_blocks.append(list(range(at, at + int(keep.sum()))))
+            at += int(keep.sum())
+    Z = np.hstack(parts) if parts else X[:, :0]
+    return (Z, out_blocks) if blocks else Z
 
 
 def _sq_dist(A, B):
     return np.maximum((A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * A @ B.T, 0.0)
 
 
-def kernel_features(Z, *, n_landmarks=N_LANDMARKS):
-    """``(phi, h2)``: the Nyström feature map of the rows ``Z`` (see :func:`standardize`) for
-    the Gaussian kernel with the median-heuristic bandwidth ``h2``; ``phi @ phi.T``
-    approximates the kernel matrix (exactly, when every sample is a landmark)."""
+def _median_sq_dist(Z):
+    """The median squared distance between rows (on at most :data:`_BANDWIDTH_SAMPLE`
+    evenly spaced ones); 1 when it is 0."""
+    n = Z.shape[0]
+    sample = Z[np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)]
+    if sample.shape[0] < 2:
+        return 1.0
+    h2 = float(np.median(_sq_dist(sample, sample)[np.triu_indices(sample.shape[0], 1)]))
+    return h2 if h2 > 0 else 1.0
+
+
+def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
+    """``(phi, h2)``: the Nyström feature map of the rows ``Z`` (see :func:`standardize`);
+    ``phi @ phi.T`` approximates the kernel matrix (exactly, when every sample is a landmark).
+
+    The kernel is the weighted mean over ``blocks`` (lists of columns; default: all columns
+    as one) of each block's Gaussian kernel ``exp(-|a_b - b_b|^2 / h2_b)``, ``h2_b`` the
+    block's median squared distance (the median heuristic); ``weights`` default to 1. With
+    one block per joint, two poses are as alike as the share of joints that are in alike
+    poses: a change of one limb (an arm that stops rotating) moves the kernel by that limb's
+    share, where one Gaussian over all joints' directions at once sees every pair of poses
+    at nearly the median distance and tells little apart. ``h2`` lists the blocks'
+    bandwidths."""
     Z = np.asarray(Z, dtype=np.float64)
     n = Z.shape[0]
-    if Z.shape[1] == 0:
-        return np.zeros((n, 1)), 1.0
-    sample = Z[np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)]
-    d2 = _sq_dist(sample, sample)
-    h2 = float(np.median(d2[np.triu_indices(sample.shape[0], 1)])) if sample.shape[0] > 1 else 1.0
-    h2 = h2 if h2 > 0 else 1.0
-    L = Z[np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))]
-    Kmm = np.exp(-_sq_dist(L, L) / h2)
-    w, V = np.linalg.eigh(Kmm)
-    keep = w > 1e-8 * w.max()
-    W = V[:, keep] / np.sqrt(w[keep])
+    blocks = [list(range(Z.shape[1]))] if blocks is None else [list(b) for b in blocks]
+    weights = [1.0] * len(blocks) if weights is None else [float(w) for w in weights]
+    pairs = [(b, w) for b, w in zip(blocks, weights) if b and w > 0]
+    if not pairs:
+        return np.zeros((n, 1)), []
+    total = sum(w for _, w in pairs)
+    idx = np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))
+    h2s = [_median_sq_dist(Z[:, b]) for b, _ in pairs]
+    # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair
+    scaled = [(Z[:, b] / np.sqrt(h2), np.log(w / total)) for (b, w), h2 in zip(pairs, h2s)]
+
+    def kernel(rows):
+        K = np.zeros((len(rows) if isinstance(rows, np.ndarray) else rows.stop - rows.start, idx.size))
+        for S, log_w in scaled:
+            D = _sq_dist(S[rows], S[idx])
+            np.subtract(log_w, D, out=D)
+            K += np.exp(D, out=D)
+        return K
+
+    ev, V = np.linalg.eigh(kernel(idx))
+    keep = ev > 1e-8 * ev.max()
+    W = V[:, keep] / np.sqrt(ev[keep])
     out = np.empty((n, int(keep.sum())))
     for a in range(0, n, 4096):  # n x landmarks at a time, never n x n
-        out[a:a + 4096] = np.exp(-_sq_dist(Z[a:a + 4096], L) / h2) @ W
-    return out, h2
+        out[a:a + 4096] = kernel(slice(a, min(n, a + 4096))) @ W
+    return out, h2s
 
 
 class _Costs:

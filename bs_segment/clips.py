@@ -31,8 +31,8 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
     source rate, then clips grouped by the same cost."""
     n, fps = X.shape[0], motion.fps
-    Z = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
-    phi, _ = kernel_features(Z[::step])
+    Z, blocks, weights = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
+    phi, _ = kernel_features(Z[::step], blocks, weights)
     afps = fps / step
     penalty = p["cut_penalty"] * afps  # seconds of kernel cost -> samples
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
@@ -87,15 +87,23 @@ REFINE_GAP_SECONDS = 0.25
 
 
 def cut_features(motion, X, groups, *, travel_weight):
-    """The rows the cut criterion sees: the pose with each joint whitened
-    (``change_points.standardize``), beside the root's travel over the floor (speed and turn
-    rate, ``features.travel_features``), each standardised and weighted ``travel_weight``
-    pose directions, when the motion has a travelling root."""
-    Z = standardize(X, groups)
+    """``(Z, blocks, weights)``: the rows the cut criterion sees, the columns of each joint
+    and the weight of each in the kernel (``change_points.kernel_features``).
+
+    The pose with each joint whitened (``change_points.standardize``), one block of weight 1
+    per joint; beside it, when the motion has a travelling root, the root's travel over the
+    floor (speed and turn rate, ``features.travel_features``), standardised, one block of
+    weight ``travel_weight`` and scaled so its distances weigh as much against the pose's
+    (for ``refine_cuts``)."""
+    Z, blocks = standardize(X, groups, blocks=True)
+    weights = [1.0] * len(blocks)
     travel = travel_features(motion) if travel_weight > 0 else None
     if travel is None:
-        return Z
+        return Z, blocks, weights
     sd = travel.std(axis=0)
     keep = sd > 0
+    if not keep.any():
+        return Z, blocks, weights
     T = (travel[:, keep] - travel[:, keep].mean(axis=0)) / sd[keep]
-    return np.hstack([Z, np.sqrt(travel_weight) * T])
+    blocks = blocks + [list(range(Z.shape[1], Z.shape[1] + T.shape[1]))]
+    return np.hstack([Z, np.sqrt(travel_weight) * T]), blocks, weights + [float(travel_weight)]

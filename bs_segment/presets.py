@@ -145,12 +145,12 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
-    refine_seconds=0.5, travel_weight=3.0, cycle_rule="self_similarity")
+    cut_penalty=0.7, refine_seconds=0.5, travel_weight=3.0, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
 #: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
-#: ``cut_penalty``, ``min_segment_seconds`` and ``refine_seconds`` are the ones its take-out
-#: search (``--loo``) picks on every fold.
+#: ``cut_penalty``, ``refine_seconds`` and ``travel_weight`` are searched on every fold of its
+#: take-out (``bench/take_out.py``); ``min_segment_seconds`` is the user's shortest clip.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts)",
@@ -172,9 +172,11 @@ DEFAULT_CHANGES = {
     "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
     "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
                       "looking like itself (a transition goes with the behaviour it leads into)",
-    "travel_weight": "3 (a joint's worth): the pose leaves the root out, but a walk travels and turns where a punch "
-                     "stands; how fast the root goes over the floor and turns says so without saying where or which "
-                     "way",
+    "cut_penalty": "0.7 s of kernel cost per cut, the price a new clip must save (the paper preset only groups "
+                   "clips with it)",
+    "travel_weight": "3 (three joints' worth): the pose leaves the root out, but a walk travels and turns where a "
+                     "punch stands; how fast the root goes over the floor and turns says so without saying where or "
+                     "which way",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back, measured "
                   "on the clip itself; the key word's windows mix the transition letters into the cycle",
 }

@@ -164,3 +164,47 @@ def test_a_behaviour_longer_than_the_search_reach_stays_one_clip(monkeypatch):
     r = bs.segment(motion)
     assert len(r.cuts) == 1 and abs(r.cuts[0] - truth.cuts[0]) <= 0.5 * motion.fps
     assert [s.behavior for s in r.segments] == [0, 1]
+
+
+def test_the_kernel_is_the_weighted_mean_of_each_blocks_gaussian():
+    rng = np.random.default_rng(3)
+    Z = rng.normal(size=(40, 5))
+    blocks, weights = [[0, 1], [2], [3, 4]], [1.0, 2.0, 0.5]
+    phi, h2 = kernel_features(Z, blocks, weights, n_landmarks=40)  # every row a landmark: exact
+
+    def median_sq(A):
+        d = ((A[:, None] - A[None]) ** 2).sum(-1)
+        return np.median(d[np.triu_indices(len(A), 1)])
+
+    want = sum(w * np.exp(-((Z[:, None, b] - Z[None, :, b]) ** 2).sum(-1) / median_sq(Z[:, b]))
+               for b, w in zip(blocks, weights)) / sum(weights)
+    assert np.allclose(h2, [median_sq(Z[:, b]) for b in blocks])
+    assert np.allclose(phi @ phi.T, want, atol=1e-6)
+    # one block holding every column is the plain Gaussian kernel
+    one, _ = kernel_features(Z, n_landmarks=40)
+    assert np.allclose(one @ one.T, np.exp(-((Z[:, None] - Z[None]) ** 2).sum(-1) / median_sq(Z)), atol=1e-6)
+
+
+def test_one_joint_that_changes_among_many_cuts_the_clip_and_only_then():
+    """Twenty joints move at random throughout; in one take joint 0 changes what it does at
+    row 120. With one kernel per joint the change is cut exactly there; the same take
+    without the change is not cut at the same price."""
+    n, joints = 240, 20
+    blocks = [list(range(3 * j, 3 * j + 3)) for j in range(joints)]
+
+    def take(change):
+        rng = np.random.default_rng(0)
+        Z = rng.normal(size=(n, 3 * joints))
+        if change:
+            Z[120:, :3] = rng.normal(size=(n - 120, 3)) * 0.2 + 3.0  # goes elsewhere and holds still
+        Z = standardize(Z, blocks)
+        return kernel_features(Z, blocks)[0]
+
+    assert penalized_cuts(take(True), penalty=2.0, min_size=20) == [120]
+    assert penalized_cuts(take(False), penalty=2.0, min_size=20) == []
+
+
+def test_a_joint_that_never_moves_has_no_block():
+    X = np.column_stack([np.linspace(0, 1, 50), np.zeros(50), np.zeros(50), np.sin(np.arange(50.0))])
+    Z, blocks = standardize(X, [[0], [1, 2], [3]], blocks=True)
+    assert Z.shape == (50, 2) and blocks == [[0], [1]]
