@@ -22,7 +22,7 @@ from bs_segment.presets import PRESETS
 
 #: Our values searched on each fold (the shipped default is one of them).
 OUR_GRID = {
-    "cut_penalty": (0.5, 0.6, 0.7, 0.8, 0.9, 1.0),
+    "cut_penalty": (2.0, 2.3, 2.6, 2.9, 3.2, 3.5),
     "refine_seconds": (0.25, 0.5, 1.0),
     "travel_weight": (0.0, 1.0, 3.0, 9.0),
 }
@@ -109,7 +109,7 @@ def render(result, fixed):
     rows = []
     for f in result["folds"]:
         c = f["ours_choice"]
-        chose = f"pen {c['cut_penalty']:g} s, refine {c['refine_seconds']:g} s, travel {c['travel_weight']:g}"
+        chose = f"price {c['cut_penalty']:g}, refine {c['refine_seconds']:g} s, travel {c['travel_weight']:g}"
         k = f"{cell(f['kcpd'])} (pen {f['kcpd_choice']:g})" if "kcpd" in f else "-"
         rows.append([f["held"], cell(f["ours"]), chose, k] + [cell(v[f["held"]]) for v in fixed.values()])
     rows.append([])

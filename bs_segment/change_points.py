@@ -23,7 +23,9 @@ moves it by that limb's share, where one Gaussian over every joint's directions 
 sees most pairs of poses near the median distance. Each joint's channels are whitened
 together (:func:`standardize`) and ``h_j^2`` is that joint's median squared distance
 between poses (the usual median heuristic), so the criterion has no unit and no skeleton
-size in it: ``penalty`` is in samples of kernel cost, and the pipeline gives it in seconds.
+size in it: ``penalty`` is in samples of kernel cost, and the pipeline counts it in
+half-lives of the take (:func:`half_life`: how many samples a pose stays like itself), so
+a slow take must save more by a cut than a quick one, as its chance splits save more.
 
 The same criterion groups the clips (:func:`group_clips`): two clips (or groups) are one
 behaviour when coding them together costs less than ``penalty`` more than coding them
@@ -40,7 +42,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips",
+__all__ = ["standardize", "kernel_features", "half_life", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips",
            "refine_cuts"]
 
 #: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
@@ -134,6 +136,34 @@ def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
     for a in range(0, n, 4096):  # n x landmarks at a time, never n x n
         out[a:a + 4096] = kernel(slice(a, min(n, a + 4096))) @ W
     return out, h2s
+
+
+def half_life(phi):
+    """How many samples a pose stays like itself: the lag, interpolated, at which the typical
+    sample's kernel similarity to the sample that lag later (the median over the take of
+    ``phi_t . phi_{t+lag}``) has fallen half way from a sample's similarity to itself to its
+    mean similarity to the take.
+
+    The price of a cut is counted in it (``kernel_segments``): a cut placed by chance inside
+    one behaviour saves kernel cost in proportion to how long its poses stay alike, since a
+    slow motion offers fewer independent poses per second to tell a chance difference from a
+    change. The median keeps held poses (alike at every lag) from lengthening it: a held pose
+    saves nothing by a split. At least 1; a take that never decorrelates gives half its
+    length."""
+    phi = np.asarray(phi, dtype=np.float64)
+    n = phi.shape[0]
+    mean = phi.mean(axis=0)
+    base = float(mean @ mean)
+    top = float(np.einsum("ij,ij->", phi, phi)) / max(n, 1) - base
+    if n < 4 or top <= 1e-12:
+        return 1.0
+    prev = 1.0
+    for lag in range(1, n // 2):
+        a = (float(np.median(np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]))) - base) / top
+        if a < 0.5:
+            return max(1.0, lag - 1 + (prev - 0.5) / (prev - a))
+        prev = a
+    return float(max(1, n // 2))
 
 
 class _Costs:

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .change_points import cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts, standardize
+from .change_points import (cuts_for_count, group_clips, half_life, kernel_features, penalized_cuts, refine_cuts,
+                            standardize)
 from .cuts import Behavior, Segment, covering_word
 from .errors import ParameterError
 from .features import travel_features
@@ -34,7 +35,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     Z, blocks, weights = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
     phi, _ = kernel_features(Z[::step], blocks, weights)
     afps = fps / step
-    penalty = p["cut_penalty"] * afps  # seconds of kernel cost -> samples
+    penalty = p["cut_penalty"] * half_life(phi)  # half-lives of kernel cost -> samples
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
     if given is not None:
         cuts = list(given)

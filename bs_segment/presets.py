@@ -102,11 +102,12 @@ PARAMETERS = {
     "n_cuts": (_num(0, 10000, integer=True), "kernel: cut the take exactly this many times (0: as many as the "
                                             "penalty pays for)"),
     "cut_penalty": (_num(0.0, 3600.0, lo_open=True),
-                    "kernel: the price of a cut, in seconds of kernel cost (a clip that repeats one pose costs 0, one "
-                    "whose poses are all unlike each other about its length); also the price that keeps two clips "
-                    "apart as different behaviours"),
+                    "kernel: the price of a cut, in half-lives of kernel cost: what a cut must save, counted in "
+                    "the samples a pose stays like itself on this take (change_points.half_life; a clip that "
+                    "repeats one pose costs 0, one whose poses are all unlike each other about its length in "
+                    "samples); also the price that keeps two clips apart as different behaviours"),
     "travel_weight": (_num(0.0, 1000.0), "kernel: the root's travel over the floor (speed, turn rate) weighs as much "
-                                         "as this many pose directions in the cut criterion (0: poses only)"),
+                                         "as this many joints in the cut criterion (0: poses only)"),
     "refine_seconds": (_num(0.0, 60.0), "kernel: each cut is placed at the source rate within this many seconds "
                                         "(0: where the analysis rate puts it)"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
@@ -134,7 +135,7 @@ PRESETS = {
         "lone_letter_seconds": 5.0,
         "min_segment_seconds": 3.0,
         "n_cuts": 0,
-        "cut_penalty": 0.8,
+        "cut_penalty": 2.6,
         "refine_seconds": 0.0,
         "travel_weight": 0.0,
         "cycle_rule": "windows",
@@ -145,7 +146,7 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
-    cut_penalty=0.7, refine_seconds=0.5, travel_weight=3.0, cycle_rule="self_similarity")
+    refine_seconds=0.5, travel_weight=1.0, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
 #: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
@@ -172,9 +173,7 @@ DEFAULT_CHANGES = {
     "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
     "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
                       "looking like itself (a transition goes with the behaviour it leads into)",
-    "cut_penalty": "0.7 s of kernel cost per cut, the price a new clip must save (the paper preset only groups "
-                   "clips with it)",
-    "travel_weight": "3 (three joints' worth): the pose leaves the root out, but a walk travels and turns where a "
+    "travel_weight": "1 (one joint's worth): the pose leaves the root out, but a walk travels and turns where a "
                      "punch stands; how fast the root goes over the floor and turns says so without saying where or "
                      "which way",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back, measured "

@@ -79,10 +79,10 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     cut_penalty: FloatProperty(
         name="Cut Price",
-        description="What a cut must save before it is made, in seconds of pose spread (Default preset); "
-                    "higher = fewer, longer clips. Two clips cheaper to describe together than this are also "
-                    "one behaviour",
-        default=float(_DEFAULTS.get("cut_penalty") or 0.8), min=0.001, soft_max=5.0, precision=2,
+        description="What a cut must save before it is made, counted in how long a pose stays like itself "
+                    "on this action (Default preset); higher = fewer, longer clips. Two clips cheaper to "
+                    "describe together than this are also one behaviour",
+        default=float(_DEFAULTS.get("cut_penalty") or 2.6), min=0.001, soft_max=10.0, precision=2,
     )
     neighbor_share: FloatProperty(
         name="Pose Radius",

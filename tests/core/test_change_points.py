@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import bs_segment as bs
-from bs_segment.change_points import (cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts,
-                                      segment_costs, standardize)
+from bs_segment.change_points import (cuts_for_count, group_clips, half_life, kernel_features, penalized_cuts,
+                                      refine_cuts, segment_costs, standardize)
 from bs_segment.features import travel_features
 from bs_segment.errors import ParameterError
 
@@ -208,3 +208,36 @@ def test_a_joint_that_never_moves_has_no_block():
     X = np.column_stack([np.linspace(0, 1, 50), np.zeros(50), np.zeros(50), np.sin(np.arange(50.0))])
     Z, blocks = standardize(X, [[0], [1, 2], [3]], blocks=True)
     assert Z.shape == (50, 2) and blocks == [[0], [1]]
+
+
+def _circle(n, period, phase=0.0):
+    t = np.arange(n) + phase
+    return np.column_stack([np.cos(2 * np.pi * t / period), np.sin(2 * np.pi * t / period)])
+
+
+def test_half_life_of_a_cycle_is_the_lag_where_its_similarity_halves():
+    # unit rows going round a circle: similarity cos(2 pi lag / period), mean similarity 0
+    assert half_life(_circle(600, 60)) == pytest.approx(10.0, abs=0.1)   # cos = 1/2 at period / 6
+    assert half_life(_circle(600, 120)) == pytest.approx(20.0, abs=0.1)
+
+
+def test_held_poses_do_not_lengthen_the_half_life():
+    cycle = _circle(420, 60)
+    held = np.vstack([cycle[:210], np.repeat(cycle[209:210], 180, axis=0), cycle[210:]])  # 30 % held
+    assert half_life(held) == pytest.approx(half_life(cycle), rel=0.1)
+    assert half_life(np.ones((50, 3))) == 1.0                                  # never moves
+
+
+def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
+    """The same take played at half speed (every sample twice): every clip costs twice as
+    much, a pose stays like itself twice as long, so the same price cuts it in the same
+    places."""
+    rng = np.random.default_rng(2)
+    parts = [_circle(90, 30), _circle(60, 12) + [4.0, 0.0], _circle(80, 20) + [0.0, 4.0]]
+    X = np.vstack(parts) + 0.05 * rng.normal(size=(230, 2))
+    phi, _ = kernel_features(X, n_landmarks=230)
+    slow = np.repeat(phi, 2, axis=0)
+    fast_cuts = penalized_cuts(phi, penalty=0.5 * half_life(phi), min_size=20)
+    slow_cuts = penalized_cuts(slow, penalty=0.5 * half_life(slow), min_size=40)
+    assert fast_cuts == [90, 150]
+    assert slow_cuts == [2 * c for c in fast_cuts]
