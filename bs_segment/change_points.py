@@ -149,7 +149,7 @@ def half_life(phi):
     slow motion offers fewer independent poses per second to tell a chance difference from a
     change. The median keeps held poses (alike at every lag) from lengthening it: a held pose
     saves nothing by a split. At least 1; a take that never decorrelates gives half its
-    length."""
+    length. The lag is found by doubling, then halving the bracket: O(log n) lags."""
     phi = np.asarray(phi, dtype=np.float64)
     n = phi.shape[0]
     mean = phi.mean(axis=0)
@@ -157,13 +157,27 @@ def half_life(phi):
     top = float(np.einsum("ij,ij->", phi, phi)) / max(n, 1) - base
     if n < 4 or top <= 1e-12:
         return 1.0
-    prev = 1.0
-    for lag in range(1, n // 2):
-        a = (float(np.median(np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]))) - base) / top
-        if a < 0.5:
-            return max(1.0, lag - 1 + (prev - 0.5) / (prev - a))
-        prev = a
-    return float(max(1, n // 2))
+
+    def alike(lag):
+        return (float(np.median(np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]))) - base) / top
+
+    # the first lag below one half: doubling, then halving the bracket (O(log n) lags)
+    below, a_below = 1, alike(1)
+    above, a_above = 0, 1.0
+    while a_below >= 0.5:
+        if 2 * below >= n // 2:
+            return float(max(1, n // 2))
+        above, a_above = below, a_below
+        below *= 2
+        a_below = alike(below)
+    while below - above > 1:
+        mid = (above + below) // 2
+        a_mid = alike(mid)
+        if a_mid < 0.5:
+            below, a_below = mid, a_mid
+        else:
+            above, a_above = mid, a_mid
+    return max(1.0, above + (a_above - 0.5) / (a_above - a_below))
 
 
 class _Costs:

@@ -226,6 +226,8 @@ def test_held_poses_do_not_lengthen_the_half_life():
     held = np.vstack([cycle[:210], np.repeat(cycle[209:210], 180, axis=0), cycle[210:]])  # 30 % held
     assert half_life(held) == pytest.approx(half_life(cycle), rel=0.1)
     assert half_life(np.ones((50, 3))) == 1.0                                  # never moves
+    mostly_held = np.vstack([np.repeat(cycle[:1], 800, axis=0), cycle[:200]])  # the typical pose never leaves
+    assert half_life(mostly_held) == 500.0                                      # half the take
 
 
 def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
