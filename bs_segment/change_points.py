@@ -54,7 +54,7 @@ RELATIVE_FLOOR = 1e-2
 #: one of its poses again.
 REACH_QUANTILE = 0.9
 #: Pairs of poses sampled for the median-distance bandwidth.
-_BANDWIDTH_SAMPLE = 500
+_BANDWIDTH_SAMPLE = 200
 
 
 def standardize(X, groups=None, *, blocks=False):
@@ -82,18 +82,28 @@ def standardize(X, groups=None, *, blocks=False):
 
 
 def _sq_dist(A, B):
-    return np.maximum((A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * A @ B.T, 0.0)
+    D = A @ B.T
+    D *= -2.0
+    D += np.einsum("ij,ij->i", A, A)[:, None]
+    D += np.einsum("ij,ij->i", B, B)[None, :]
+    return np.maximum(D, 0.0, out=D)
 
 
-def _median_sq_dist(Z):
-    """The median squared distance between rows (on at most :data:`_BANDWIDTH_SAMPLE`
-    evenly spaced ones); 1 when it is 0."""
+def _median_sq_dists(Z, blocks):
+    """Each block's median squared distance between rows (every pair of at most
+    :data:`_BANDWIDTH_SAMPLE` evenly spaced rows, all blocks on the same pairs); 1 where it
+    is 0."""
     n = Z.shape[0]
-    sample = Z[np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)]
-    if sample.shape[0] < 2:
-        return 1.0
-    h2 = float(np.median(_sq_dist(sample, sample)[np.triu_indices(sample.shape[0], 1)]))
-    return h2 if h2 > 0 else 1.0
+    rows = np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)
+    if rows.size < 2:
+        return [1.0] * len(blocks)
+    i, j = np.triu_indices(rows.size, 1)
+    sq = (Z[rows[i]] - Z[rows[j]]) ** 2  # pairs x columns
+    out = []
+    for b in blocks:
+        h2 = float(np.median(sq[:, b].sum(axis=1)))
+        out.append(h2 if h2 > 0 else 1.0)
+    return out
 
 
 def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
@@ -117,7 +127,7 @@ def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
         return np.zeros((n, 1)), []
     total = sum(w for _, w in pairs)
     idx = np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))
-    h2s = [_median_sq_dist(Z[:, b]) for b, _ in pairs]
+    h2s = _median_sq_dists(Z, [b for b, _ in pairs])
     # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair
     scaled = [(Z[:, b] / np.sqrt(h2), np.log(w / total)) for (b, w), h2 in zip(pairs, h2s)]
 

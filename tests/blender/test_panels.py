@@ -131,10 +131,10 @@ def test_the_cut_price_is_the_presets_until_expert_values_are_used(fresh, ext):
     settings = bpy.context.scene.bs_segment
     assert settings.cut_penalty == pytest.approx(bs.PRESETS["default"]["cut_penalty"])
     assert settings.analysis_fps == pytest.approx(bs.PRESETS["default"]["analysis_fps"])
-    settings.cut_penalty = 5.0
+    settings.cut_penalty = 10 * bs.PRESETS["default"]["cut_penalty"]
     assert "cut_penalty" not in settings.core_params()                # the preset's own price
     settings.use_custom = True
-    assert settings.core_params()["cut_penalty"] == pytest.approx(5.0)
+    assert settings.core_params()["cut_penalty"] == pytest.approx(10 * bs.PRESETS["default"]["cut_penalty"])
     _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}            # a high price: fewer cuts than 3
     assert len(json.loads(action["bs_segment_summary"])["cuts"]) < 3
