@@ -36,9 +36,14 @@ _MAX_STARTS = 4000
 def _mean_gap(X, lags, starts):
     """``D(L)`` for each lag: mean distance between rows ``t`` and ``t + L`` over ``starts``."""
     out = np.empty(len(lags))
+    every = starts.size == X.shape[0]  # every row: slices, no gathered copies
     for i, L in enumerate(lags):
-        t = starts[starts + L < X.shape[0]]
-        out[i] = np.sqrt(((X[t + L] - X[t]) ** 2).sum(axis=1)).mean()
+        if every:
+            diff = X[L:] - X[:X.shape[0] - L]
+        else:
+            t = starts[starts + L < X.shape[0]]
+            diff = X[t + L] - X[t]
+        out[i] = np.sqrt(np.einsum("ij,ij->i", diff, diff)).mean()
     return out
 
 
