@@ -189,15 +189,19 @@ UNSEEN_TRIALS = tuple(
     + [f"plain-{s}" for s in range(3, 11)] + [f"short-{s}" for s in range(4, 10)]
     + [f"drift-{s}" for s in range(2, 5)])
 #: Brief behaviours (``--trials brief``): plain takes whose clips last 3.5-4.5 s, just over the
-#: default's shortest clip (3 s) and under its second look (6 s); a known weak spot.
+#: default's shortest clip (3 s).
 BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
+#: Quick behaviours (``--trials quick``): four behaviours of 0.6-1 s cycles in clips of 2-3 s,
+#: under the default's shortest clip (3 s): what the floor costs, beside the ``floor`` method.
+QUICK_TRIALS = tuple(f"quick-{s}" for s in range(10))
 #: Walks that turn round beside a behaviour done standing (``--trials turns``;
 #: ``synthetic.make_turn_take``): the cut is at the turn's end or start, where CMU's annotators
 #: put it, and a cut by the poses alone is 0.75 s or 0.5 s late.
 TURN_TRIALS = tuple(f"turn-{s}" for s in range(10))
-_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn")
+_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn", "quick")
 #: ``--trials`` aliases of generated groups, and their group names in the table.
-GENERATED_GROUPS = {"hard": HARD_TRIALS, "unseen": UNSEEN_TRIALS, "brief": BRIEF_TRIALS, "turns": TURN_TRIALS}
+GENERATED_GROUPS = {"hard": HARD_TRIALS, "unseen": UNSEEN_TRIALS, "brief": BRIEF_TRIALS, "turns": TURN_TRIALS,
+                    "quick": QUICK_TRIALS}
 
 
 def generated_group(name: str) -> str:
@@ -205,7 +209,7 @@ def generated_group(name: str) -> str:
     for any seed of those kinds, ``unseen`` for any other seed."""
     if name in HARD_TRIALS:
         return "hard"
-    return {"brief": "brief", "turn": "turns"}.get(parse_generated(name)[0], "unseen")
+    return {"brief": "brief", "turn": "turns", "quick": "quick"}.get(parse_generated(name)[0], "unseen")
 
 
 def parse_generated(name: str):
@@ -241,6 +245,11 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
     elif kind == "brief":
         motion, truth = bs.make_synthetic_take(seed=int(seed), clip_seconds=(3.5, 4.5))
         note = f"make_synthetic_take(seed={seed}, clip_seconds=(3.5, 4.5))"
+    elif kind == "quick":
+        periods = list(np.random.default_rng(int(seed)).uniform(0.6, 1.0, 4))
+        motion, truth = bs.make_synthetic_take(seed=int(seed), n_behaviors=4, sequence=[0, 1, 2, 3, 0, 2, 1, 3],
+                                               clip_seconds=(2.0, 3.0), periods_s=periods)
+        note = f"make_synthetic_take(seed={seed}, 4 behaviours, clip_seconds=(2, 3), cycles 0.6-1 s)"
     elif kind == "turn":
         motion, truth = bs.synthetic.make_turn_take(seed=int(seed))
         note = f"make_turn_take(seed={seed})"
@@ -280,10 +289,14 @@ class Method:
     needs_ruptures: bool = False
 
 
+#: The ``floor`` method: the default with this shortest clip instead of 3 s (what the floor costs).
+LOW_FLOOR_SECONDS = 1.5
+
 METHODS = {
     "paper": Method("paper", "ours: paper preset", True),
     "default": Method("default", "ours: default preset", True),
     "told": Method("told", "ours told the true count", True),
+    "floor": Method("floor", f"ours, shortest clip {LOW_FLOOR_SECONDS:g} s", True),
     "pca": Method("pca", "PCA (Barbic 2004)", False),
     "ppca": Method("ppca", "PPCA (Barbic 2004)", False),
     "kcpd-true": Method("kcpd-true", "KernelCPD true count", False, True),
@@ -322,9 +335,13 @@ def run_method(method: Method, trial: Trial) -> dict:
     n = trial.n_frames
     out = {"method": method.key, "trial": trial.name}
     t0 = time.perf_counter()
-    if method.key in ("paper", "default", "told"):
-        result = (bs.segment(motion, n_cuts=trial.n_true) if method.key == "told"
-                  else bs.segment(motion, preset=method.key))
+    if method.key in ("paper", "default", "told", "floor"):
+        if method.key == "told":
+            result = bs.segment(motion, n_cuts=trial.n_true)
+        elif method.key == "floor":
+            result = bs.segment(motion, min_segment_seconds=LOW_FLOOR_SECONDS)
+        else:
+            result = bs.segment(motion, preset=method.key)
         out["time_s"] = time.perf_counter() - t0
         out["cuts"] = [int(c) for c in result.cuts]
         out["groups"] = groups_from_segments(result.segments, n)
@@ -456,7 +473,7 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
     group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated",
-                    "brief": "brief generated", "turns": "turn generated"}
+                    "brief": "brief generated", "turns": "turn generated", "quick": "quick generated"}
     for group in dict.fromkeys(t.group for t in trials):
         gtrials = [t for t in trials if t.group == group]
         if group == "cmu":
@@ -620,7 +637,7 @@ def expand_trials(items):
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
                              f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, "
-                             "synthetic, hard, unseen, brief or turns")
+                             "synthetic, hard, unseen, brief, turns or quick")
     return list(dict.fromkeys(out))
 
 
@@ -759,7 +776,7 @@ def run_take_out(real, runs_by_trial, method_keys):
     result = take_out.leave_one_take_out(real, kcpd=kcpd if ruptures_available() else None,
                                          log=lambda m: print(m, file=sys.stderr, flush=True))
     fixed = {}
-    for key in ("told", "kcpd-true", "pca", "ppca", "paper"):
+    for key in ("told", "floor", "kcpd-true", "pca", "ppca", "paper"):
         if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
             fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"], runs_by_trial[t.name][key]["n_reported"],
                                                   runs_by_trial[t.name][key]["n_true"]) for t in real}
