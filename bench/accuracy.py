@@ -159,6 +159,28 @@ def load_cmu_rate_trial(name: str) -> Trial:
                  cut_to_window_units=lambda cut, m, k=k: int(cut) * k + int(m.frame_start))
 
 
+#: CMU trials that open with their first pose held still for 30 s (``<trial>+hold30``,
+#: ``--trials cmu-holds``; a T-pose or a wait before the action, 32-44 % of the take): the
+#: same windows, and the hold's end is one more cut (window +-0.5 s).
+CMU_HOLD_TRIALS = ("86_01+hold30", "86_09+hold30", "86_10+hold30", "86_11+hold30")
+
+
+def load_cmu_hold_trial(name: str) -> Trial:
+    base, _, hold = name.partition("+hold")
+    full = load_cmu_trial(base)
+    m = full.motion
+    k = int(round(float(hold) * m.fps))
+    still = np.repeat(m.values[:1], k, axis=0)
+    joints = [c for j in m.joints if not j.is_root for c in j.channels]
+    still[:, joints] += np.random.default_rng(0).normal(scale=0.3, size=(k, len(joints)))  # degrees
+    motion = replace(m, values=np.vstack([still, m.values]))
+    f0, win = int(m.frame_start), int(round(0.5 * m.fps))
+    return Trial(name, "cmu+hold", motion, [(f0 - win, f0 + win)] + list(full.windows), full.n_true + 1,
+                 np.r_[np.full(k, len(full.label_names)), full.labels], full.label_names + ["hold"],
+                 note=f"{base} after a {hold} s hold of its first pose",
+                 cut_to_window_units=lambda cut, mo, k=k, f0=f0: int(cut) - k + f0)
+
+
 def cmu_cut_frame(cut: int, motion) -> int:
     """A cut (0-based row where the new segment starts) in the ground truth's units.
 
@@ -194,14 +216,18 @@ BRIEF_TRIALS = tuple(f"brief-{s}" for s in range(20))
 #: Quick behaviours (``--trials quick``): four behaviours of 0.6-1 s cycles in clips of 2-3 s,
 #: under the default's shortest clip (3 s): what the floor costs, beside the ``floor`` method.
 QUICK_TRIALS = tuple(f"quick-{s}" for s in range(10))
+#: Long holds (``--trials holds``): a plain take that opens with its first pose held still for
+#: 20-60 s (a T-pose or a wait before the action); the hold's end is one more cut.
+HOLD_TRIALS = tuple(f"hold-{s}" for s in range(6))
 #: Walks that turn round beside a behaviour done standing (``--trials turns``;
 #: ``synthetic.make_turn_take``): the cut is at the turn's end or start, where CMU's annotators
 #: put it, and a cut by the poses alone is 0.75 s or 0.5 s late.
 TURN_TRIALS = tuple(f"turn-{s}" for s in range(10))
-_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn", "quick")
+_KINDS = ("held", "squat", "sway", "routine", "steps", "drift", "short", "plain", "brief", "turn", "quick",
+          "hold")
 #: ``--trials`` aliases of generated groups, and their group names in the table.
 GENERATED_GROUPS = {"hard": HARD_TRIALS, "unseen": UNSEEN_TRIALS, "brief": BRIEF_TRIALS, "turns": TURN_TRIALS,
-                    "quick": QUICK_TRIALS}
+                    "quick": QUICK_TRIALS, "holds": HOLD_TRIALS}
 
 
 def generated_group(name: str) -> str:
@@ -209,7 +235,8 @@ def generated_group(name: str) -> str:
     for any seed of those kinds, ``unseen`` for any other seed."""
     if name in HARD_TRIALS:
         return "hard"
-    return {"brief": "brief", "turn": "turns", "quick": "quick"}.get(parse_generated(name)[0], "unseen")
+    groups = {"brief": "brief", "turn": "turns", "quick": "quick", "hold": "holds"}
+    return groups.get(parse_generated(name)[0], "unseen")
 
 
 def parse_generated(name: str):
@@ -250,6 +277,8 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
         motion, truth = bs.make_synthetic_take(seed=int(seed), n_behaviors=4, sequence=[0, 1, 2, 3, 0, 2, 1, 3],
                                                clip_seconds=(2.0, 3.0), periods_s=periods)
         note = f"make_synthetic_take(seed={seed}, 4 behaviours, clip_seconds=(2, 3), cycles 0.6-1 s)"
+    elif kind == "hold":
+        return _hold_trial(name, group, int(seed))
     elif kind == "turn":
         motion, truth = bs.synthetic.make_turn_take(seed=int(seed))
         note = f"make_turn_take(seed={seed})"
@@ -267,6 +296,23 @@ def load_hard_trial(name: str, group: str = "hard") -> Trial:
         note = f"make_synthetic_take(seed={seed}, fps=30, clip_seconds=(6, 8))"
     return Trial(name, group, motion, [tuple(w) for w in truth.windows], len(truth.cuts),
                  np.asarray(truth.labels, dtype=int), list(truth.names), note=note)
+
+
+def _hold_trial(name: str, group: str, seed: int) -> Trial:
+    """``hold-<seed>``: the plain take of ``seed`` opening with its first pose held for
+    20, 30, ... 70 s (by seed, cycling), with the sensor noise of the take (0.3 degrees)."""
+    motion, truth = bs.make_synthetic_take(seed=seed)
+    fps = float(motion.fps)
+    k = int(round((20.0 + 10.0 * (seed % 6)) * fps))
+    rng = np.random.default_rng(1000 + seed)
+    hold = np.repeat(motion.values[:1], k, axis=0)
+    hold[:, 6:] += rng.normal(scale=0.3, size=(k, hold.shape[1] - 6))  # joint angles, not the root
+    held = replace(motion, values=np.vstack([hold, motion.values]))
+    win = int(round(0.5 * fps))
+    windows = [(k - win, k + win)] + [(lo + k, hi + k) for lo, hi in truth.windows]
+    labels = np.r_[np.full(k, len(truth.names)), np.asarray(truth.labels, dtype=int)]
+    return Trial(name, group, held, windows, len(truth.cuts) + 1, labels, list(truth.names) + ["hold"],
+                 note=f"make_synthetic_take(seed={seed}) after a {k / fps:g} s hold of its first pose")
 
 
 def load_synthetic_trial(seed: int) -> Trial:
@@ -473,13 +519,16 @@ def render(trials, runs_by_trial, skipped, method_keys) -> tuple[str, dict]:
                          _fmt(r["n_clusters"], "d"), words_cell(r["key_words"]), _fmt(r["time_s"], ".1f")])
         rows.append([])
     group_titles = {"synthetic": "synthetic", "hard": "hard generated", "unseen": "unseen generated",
-                    "brief": "brief generated", "turns": "turn generated", "quick": "quick generated"}
+                    "brief": "brief generated", "turns": "turn generated", "quick": "quick generated",
+                    "holds": "long holds generated"}
     for group in dict.fromkeys(t.group for t in trials):
         gtrials = [t for t in trials if t.group == group]
         if group == "cmu":
             title = "micro CMU " + "+".join(t.name for t in gtrials)
         elif group.startswith("cmu@"):
             title = f"micro CMU at {group[4:]} fps " + "+".join(t.name.partition("@")[0] for t in gtrials)
+        elif group == "cmu+hold":
+            title = "micro CMU after a 30 s hold " + "+".join(t.name.partition("+")[0] for t in gtrials)
         else:
             title = f"micro {group_titles[group]} ({len(gtrials)})"
         for key in method_keys:
@@ -628,16 +677,19 @@ def expand_trials(items):
             out += list(CMU_TRIALS)
         elif it == "cmu-rates":
             out += list(CMU_RATE_TRIALS)
+        elif it == "cmu-holds":
+            out += list(CMU_HOLD_TRIALS)
         elif it == "synthetic":
             out += [f"synth-{s}" for s in DEFAULT_SYNTHETIC_SEEDS]
         elif it in GENERATED_GROUPS:
             out += list(GENERATED_GROUPS[it])
-        elif it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in HARD_TRIALS or parse_generated(it) is not None:
+        elif (it in CMU_TRIALS or it in CMU_RATE_TRIALS or it in CMU_HOLD_TRIALS or it in HARD_TRIALS
+              or parse_generated(it) is not None):
             out.append(it)
         else:
             raise SystemExit(f"unknown trial {it!r}: use 86_01, 86_09, synth-<seed>, <kind>-<seed> with kind one "
-                             f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, "
-                             "synthetic, hard, unseen, brief, turns or quick")
+                             f"of {', '.join(_KINDS)} (sway-<seed>@<degrees>), {', '.join(CMU_RATE_TRIALS)}, cmu, cmu-rates, cmu-holds, "
+                             "synthetic, hard, unseen, brief, turns, quick or holds")
     return list(dict.fromkeys(out))
 
 
@@ -670,15 +722,16 @@ def main(argv=None) -> int:
     trials: list[Trial] = []
     for name in trial_names:
         try:
-            if name in CMU_TRIALS or name in CMU_RATE_TRIALS:
-                base = name.partition("@")[0]
+            if name in CMU_TRIALS or name in CMU_RATE_TRIALS or name in CMU_HOLD_TRIALS:
+                base = name.partition("@")[0].partition("+")[0]
                 if not (cmu_dir() / f"{base}.amc").is_file():
                     msg = (f"{name}: CMU data not found in {cmu_dir()} (set BSSEG_SHARED to the folder "
                            f"holding data/cmu86/)")
                     print(msg, file=sys.stderr)
                     skipped.append(msg)
                     continue
-                trials.append(load_cmu_trial(name) if name in CMU_TRIALS else load_cmu_rate_trial(name))
+                trials.append(load_cmu_trial(name) if name in CMU_TRIALS
+                              else load_cmu_rate_trial(name) if name in CMU_RATE_TRIALS else load_cmu_hold_trial(name))
             elif name.startswith("synth-"):
                 trials.append(load_synthetic_trial(int(name[6:])))
             else:

@@ -42,8 +42,8 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["standardize", "kernel_features", "half_life", "penalized_cuts", "cuts_for_count", "segment_costs", "group_clips",
-           "refine_cuts"]
+__all__ = ["standardize", "kernel_features", "half_life", "penalized_cuts", "cuts_for_count", "segment_costs",
+           "group_clips", "refine_cuts"]
 
 #: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
 N_LANDMARKS = 256
@@ -148,35 +148,63 @@ def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
     return out, h2s
 
 
-def half_life(phi):
-    """How many samples a pose stays like itself: the lag, interpolated, at which the typical
-    sample's kernel similarity to the sample that lag later (the median over the take of
-    ``phi_t . phi_{t+lag}``) has fallen half way from a sample's similarity to itself to its
-    mean similarity to the take.
+def half_life(phi, *, held):
+    """How many samples a moving pose stays like itself: the lag, interpolated, at which the
+    typical moving sample's kernel similarity to the sample that lag later (the median of
+    ``phi_t . phi_{t+lag}`` over the moving samples) has fallen half way from a sample's
+    similarity to itself to the moving samples' mean similarity.
 
     The price of a cut is counted in it (``kernel_segments``): a cut placed by chance inside
     one behaviour saves kernel cost in proportion to how long its poses stay alike, since a
     slow motion offers fewer independent poses per second to tell a chance difference from a
-    change. The median keeps held poses (alike at every lag) from lengthening it: a held pose
-    saves nothing by a split. At least 1; a take that never decorrelates gives half its
-    length. The lag is found by doubling, then halving the bracket: O(log n) lags."""
+    change. A sample still alike (past that half-way mark) to every sample up to ``held``
+    samples before it, or after it, is *held* (checked at lags 1, 2, 4, ...): it stays put,
+    a split of it saves nothing by chance, and it says nothing about how long a moving pose
+    stays alike, so it is left out (a take that opens with a long T-pose is priced by its
+    motion). At most ``held`` (also when every pose stays that long); 1 when nothing
+    moves. The lag is found by doubling, then halving the bracket: O(log n) lags."""
     phi = np.asarray(phi, dtype=np.float64)
     n = phi.shape[0]
-    mean = phi.mean(axis=0)
-    base = float(mean @ mean)
-    top = float(np.einsum("ij,ij->", phi, phi)) / max(n, 1) - base
+    held = max(1, min(int(held), n - 1)) if n > 1 else 1
+
+    def level(P):
+        m = P.mean(axis=0)
+        return float(m @ m), float(np.einsum("ij,ij->", P, P)) / P.shape[0] - float(m @ m)
+
+    base, top = level(phi) if n else (0.0, 0.0)
     if n < 4 or top <= 1e-12:
         return 1.0
+    # held: alike at every lag 1, 2, 4, ... up to ``held`` on one side (a cyclic pose is not:
+    # some lag between a sixth and a third of its cycle is one of them, and there it is unlike)
+    ahead = np.ones(n, dtype=bool)
+    behind = np.ones(n, dtype=bool)
+    lag = 1
+    while True:
+        lag = min(lag, held)
+        alike_at = (np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]) - base) / top >= 0.5
+        ahead[:n - lag] &= alike_at
+        ahead[n - lag:] = False
+        behind[lag:] &= alike_at
+        behind[:lag] = False
+        if lag == held:
+            break
+        lag *= 2
+    moving = ~(ahead | behind)
+    if moving.sum() < 2:  # every pose stays that long: as slow as it can be measured
+        return float(held)
+    base, top = level(phi[moving])
+    if top <= 1e-12:
+        return float(held)
 
     def alike(lag):
-        return (float(np.median(np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]))) - base) / top
+        s = np.einsum("ij,ij->i", phi[:n - lag], phi[lag:])[moving[:n - lag]]
+        return (float(np.median(s)) - base) / top if s.size else 0.0
 
-    # the first lag below one half: doubling, then halving the bracket (O(log n) lags)
     below, a_below = 1, alike(1)
     above, a_above = 0, 1.0
     while a_below >= 0.5:
-        if 2 * below >= n // 2:
-            return float(max(1, n // 2))
+        if 2 * below >= held:
+            return float(held)
         above, a_above = below, a_below
         below *= 2
         a_below = alike(below)

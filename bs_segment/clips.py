@@ -35,12 +35,14 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     Z, blocks, weights = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
     phi, _ = kernel_features(Z[::step], blocks, weights)
     afps = fps / step
-    penalty = p["cut_penalty"] * half_life(phi)  # half-lives of kernel cost -> samples
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
+    min_size = max(1, int(np.ceil(min_rows / step)))
+    # half-lives of kernel cost -> samples; a pose alike to every sample a whole shortest clip
+    # (a second at least) before or after it is held
+    penalty = p["cut_penalty"] * half_life(phi, held=max(min_size, int(np.ceil(afps))))
     if given is not None:
         cuts = list(given)
     else:
-        min_size = max(1, int(np.ceil(min_rows / step)))
         if p["n_cuts"]:
             most = phi.shape[0] // min_size - 1
             if p["n_cuts"] > most:

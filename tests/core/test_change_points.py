@@ -217,17 +217,18 @@ def _circle(n, period, phase=0.0):
 
 def test_half_life_of_a_cycle_is_the_lag_where_its_similarity_halves():
     # unit rows going round a circle: similarity cos(2 pi lag / period), mean similarity 0
-    assert half_life(_circle(600, 60)) == pytest.approx(10.0, abs=0.1)   # cos = 1/2 at period / 6
-    assert half_life(_circle(600, 120)) == pytest.approx(20.0, abs=0.1)
+    assert half_life(_circle(600, 60), held=100) == pytest.approx(10.0, abs=0.1)   # cos = 1/2 at period / 6
+    assert half_life(_circle(600, 120), held=100) == pytest.approx(20.0, abs=0.1)
+    assert half_life(_circle(600, 600), held=40) == 40.0      # every pose alike 40 samples on: as slow as measured
 
 
-def test_held_poses_do_not_lengthen_the_half_life():
+def test_held_poses_are_left_out_of_the_half_life():
     cycle = _circle(420, 60)
-    held = np.vstack([cycle[:210], np.repeat(cycle[209:210], 180, axis=0), cycle[210:]])  # 30 % held
-    assert half_life(held) == pytest.approx(half_life(cycle), rel=0.1)
-    assert half_life(np.ones((50, 3))) == 1.0                                  # never moves
-    mostly_held = np.vstack([np.repeat(cycle[:1], 800, axis=0), cycle[:200]])  # the typical pose never leaves
-    assert half_life(mostly_held) == 500.0                                      # half the take
+    for share in (0.3, 0.6, 0.8):                   # the same cycle after a hold of its first pose
+        k = int(len(cycle) * share / (1 - share))
+        held = np.vstack([np.repeat(cycle[:1], k, axis=0), cycle])
+        assert half_life(held, held=45) == pytest.approx(half_life(cycle, held=45), rel=0.1)
+    assert half_life(np.ones((50, 3)), held=10) == 1.0                       # never moves
 
 
 def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
@@ -239,7 +240,7 @@ def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
     X = np.vstack(parts) + 0.05 * rng.normal(size=(230, 2))
     phi, _ = kernel_features(X, n_landmarks=230)
     slow = np.repeat(phi, 2, axis=0)
-    fast_cuts = penalized_cuts(phi, penalty=0.5 * half_life(phi), min_size=20)
-    slow_cuts = penalized_cuts(slow, penalty=0.5 * half_life(slow), min_size=40)
+    fast_cuts = penalized_cuts(phi, penalty=0.5 * half_life(phi, held=60), min_size=20)
+    slow_cuts = penalized_cuts(slow, penalty=0.5 * half_life(slow, held=120), min_size=40)
     assert fast_cuts == [90, 150]
     assert slow_cuts == [2 * c for c in fast_cuts]
