@@ -158,9 +158,9 @@ def half_life(phi, *, held):
     one behaviour saves kernel cost in proportion to how long its poses stay alike, since a
     slow motion offers fewer independent poses per second to tell a chance difference from a
     change. A sample still alike (past that half-way mark) to every sample up to ``held``
-    samples before it, or after it, is *held* (checked at lags 1, 2, 4, ...): it stays put,
-    a split of it saves nothing by chance, and it says nothing about how long a moving pose
-    stays alike, so it is left out (a take that opens with a long T-pose is priced by its
+    samples before it and after it is *held* (checked at lags 1, 2, 4, ...): it is inside a
+    hold, a split of it saves nothing by chance, and it says nothing about how long a moving
+    pose stays alike, so it is left out (a take that opens with a long T-pose is priced by its
     motion). At most ``held`` (also when every pose stays that long); 1 when nothing
     moves. The lag is found by doubling, then halving the bracket: O(log n) lags."""
     phi = np.asarray(phi, dtype=np.float64)
@@ -174,22 +174,21 @@ def half_life(phi, *, held):
     base, top = level(phi) if n else (0.0, 0.0)
     if n < 4 or top <= 1e-12:
         return 1.0
-    # held: alike at every lag 1, 2, 4, ... up to ``held`` on one side (a cyclic pose is not:
-    # some lag between a sixth and a third of its cycle is one of them, and there it is unlike)
+    # held: alike at every lag 1, 2, 4, ... up to ``held`` on both sides (a cyclic pose is
+    # not: some lag between a sixth and a third of its cycle is one of them, and there it is
+    # unlike)
     ahead = np.ones(n, dtype=bool)
     behind = np.ones(n, dtype=bool)
     lag = 1
     while True:
         lag = min(lag, held)
         alike_at = (np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]) - base) / top >= 0.5
-        ahead[:n - lag] &= alike_at
-        ahead[n - lag:] = False
+        ahead[:n - lag] &= alike_at  # near an end, the side past it does not count
         behind[lag:] &= alike_at
-        behind[:lag] = False
         if lag == held:
             break
         lag *= 2
-    moving = ~(ahead | behind)
+    moving = ~(ahead & behind)
     if moving.sum() < 2:  # every pose stays that long: as slow as it can be measured
         return float(held)
     base, top = level(phi[moving])

@@ -38,7 +38,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
     min_size = max(1, int(np.ceil(min_rows / step)))
     # half-lives of kernel cost -> samples; a pose alike to every sample a whole shortest clip
-    # (a second at least) before or after it is held
+    # (a second at least) before and after it is held
     penalty = p["cut_penalty"] * half_life(phi, held=max(min_size, int(np.ceil(afps))))
     if given is not None:
         cuts = list(given)
