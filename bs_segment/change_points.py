@@ -202,10 +202,10 @@ def half_life(phi, *, held):
     below, a_below = 1, alike(1)
     above, a_above = 0, 1.0
     while a_below >= 0.5:
-        if 2 * below >= held:
+        if below >= held:
             return float(held)
         above, a_above = below, a_below
-        below *= 2
+        below = min(2 * below, held)
         a_below = alike(below)
     while below - above > 1:
         mid = (above + below) // 2
