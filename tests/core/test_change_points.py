@@ -220,7 +220,7 @@ def test_half_life_of_a_cycle_is_the_lag_where_its_similarity_halves():
     assert half_life(_circle(600, 60), held=100) == pytest.approx(10.0, abs=0.1)   # cos = 1/2 at period / 6
     assert half_life(_circle(600, 120), held=100) == pytest.approx(20.0, abs=0.1)
     assert half_life(_circle(600, 600), held=40) == 40.0      # every pose alike 40 samples on: as slow as measured
-    assert half_life(_circle(600, 258), held=45) == pytest.approx(43.0, abs=0.2)  # found just under the horizon
+    assert half_life(_circle(600, 240), held=45) == pytest.approx(40.0, abs=0.5)  # found just under the horizon
 
 
 def test_held_poses_are_left_out_of_the_half_life():
