@@ -129,14 +129,15 @@ def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
     idx = np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))
     h2s = _median_sq_dists(Z, [b for b, _ in pairs])
     # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair
-    scaled = [(Z[:, b] / np.sqrt(h2), np.log(w / total)) for (b, w), h2 in zip(pairs, h2s)]
+    scaled = [(S, S[idx], np.log(w / total))
+              for S, w in ((Z[:, b] / np.sqrt(h2), w) for (b, w), h2 in zip(pairs, h2s))]
 
     def kernel(rows):
-        K = np.zeros((len(rows) if isinstance(rows, np.ndarray) else rows.stop - rows.start, idx.size))
-        for S, log_w in scaled:
-            D = _sq_dist(S[rows], S[idx])
-            np.subtract(log_w, D, out=D)
-            K += np.exp(D, out=D)
+        K = None
+        for S, L, log_w in scaled:
+            D = _sq_dist(S[rows], L)
+            np.exp(np.subtract(log_w, D, out=D), out=D)
+            K = D if K is None else np.add(K, D, out=K)
         return K
 
     ev, V = np.linalg.eigh(kernel(idx))
@@ -165,48 +166,48 @@ def half_life(phi, *, held):
     moves. The lag is found by doubling, then halving the bracket: O(log n) lags."""
     phi = np.asarray(phi, dtype=np.float64)
     n = phi.shape[0]
-    held = max(1, min(int(held), n - 1)) if n > 1 else 1
-
-    def level(P):
-        m = P.mean(axis=0)
-        return float(m @ m), float(np.einsum("ij,ij->", P, P)) / P.shape[0] - float(m @ m)
-
-    base, top = level(phi) if n else (0.0, 0.0)
-    if n < 4 or top <= 1e-12:
+    if n < 4:
         return 1.0
+    held = max(1, min(int(held), n - 1))
+    base, top = _similarity_levels(phi)
+    if top <= 1e-12:
+        return 1.0
+    sims = {}  # lag -> phi_t . phi_{t+lag} for every t: the held test and the search share them
+
+    def similar(lag):
+        if lag not in sims:
+            sims[lag] = np.einsum("ij,ij->i", phi[:n - lag], phi[lag:])
+        return sims[lag]
+
     # held: alike at every lag 1, 2, 4, ... up to ``held`` on both sides (a cyclic pose is
     # not: some lag between a sixth and a third of its cycle is one of them, and there it is
-    # unlike)
+    # unlike); near an end, the side past it does not count
     ahead = np.ones(n, dtype=bool)
     behind = np.ones(n, dtype=bool)
-    lag = 1
-    while True:
-        lag = min(lag, held)
-        alike_at = (np.einsum("ij,ij->i", phi[:n - lag], phi[lag:]) - base) / top >= 0.5
-        ahead[:n - lag] &= alike_at  # near an end, the side past it does not count
+    for lag in _doubling(held):
+        alike_at = (similar(lag) - base) / top >= 0.5
+        ahead[:n - lag] &= alike_at
         behind[lag:] &= alike_at
-        if lag == held:
-            break
-        lag *= 2
     moving = ~(ahead & behind)
     if moving.sum() < 2:  # every pose stays that long: as slow as it can be measured
         return float(held)
-    base, top = level(phi[moving])
+    base, top = _similarity_levels(phi[moving])
     if top <= 1e-12:
         return float(held)
 
     def alike(lag):
-        s = np.einsum("ij,ij->i", phi[:n - lag], phi[lag:])[moving[:n - lag]]
+        s = similar(lag)[moving[:n - lag]]
         return (float(np.median(s)) - base) / top if s.size else 0.0
 
-    below, a_below = 1, alike(1)
+    # the first lag below one half: doubling, then halving the bracket
     above, a_above = 0, 1.0
-    while a_below >= 0.5:
-        if below >= held:
-            return float(held)
-        above, a_above = below, a_below
-        below = min(2 * below, held)
+    for below in _doubling(held):
         a_below = alike(below)
+        if a_below < 0.5:
+            break
+        above, a_above = below, a_below
+    else:
+        return float(held)
     while below - above > 1:
         mid = (above + below) // 2
         a_mid = alike(mid)
@@ -215,6 +216,23 @@ def half_life(phi, *, held):
         else:
             above, a_above = mid, a_mid
     return max(1.0, above + (a_above - 0.5) / (a_above - a_below))
+
+
+def _doubling(limit):
+    """Lags 1, 2, 4, ... and ``limit`` itself (the last)."""
+    lag = 1
+    while lag < limit:
+        yield lag
+        lag *= 2
+    yield limit
+
+
+def _similarity_levels(P):
+    """``(base, top)``: the rows' mean similarity ``|mean|^2`` and how far a row's similarity
+    to itself lies above it on average."""
+    m = P.mean(axis=0)
+    base = float(m @ m)
+    return base, float(np.einsum("ij,ij->", P, P)) / P.shape[0] - base
 
 
 class _Costs:
