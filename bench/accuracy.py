@@ -165,15 +165,21 @@ def load_cmu_rate_trial(name: str) -> Trial:
 CMU_HOLD_TRIALS = ("86_01+hold30", "86_09+hold30", "86_10+hold30", "86_11+hold30")
 
 
+def after_hold(motion, seconds, *, seed):
+    """``(motion, k)``: ``motion`` after ``k`` frames (``seconds``) of its first pose held
+    still, with 0.3 degrees of sensor noise on the joints (the root stays put)."""
+    k = int(round(seconds * motion.fps))
+    still = np.repeat(motion.values[:1], k, axis=0)
+    joints = [c for j in motion.joints if not j.is_root for c in j.channels]
+    still[:, joints] += np.random.default_rng(seed).normal(scale=0.3, size=(k, len(joints)))
+    return replace(motion, values=np.vstack([still, motion.values])), k
+
+
 def load_cmu_hold_trial(name: str) -> Trial:
     base, _, hold = name.partition("+hold")
     full = load_cmu_trial(base)
     m = full.motion
-    k = int(round(float(hold) * m.fps))
-    still = np.repeat(m.values[:1], k, axis=0)
-    joints = [c for j in m.joints if not j.is_root for c in j.channels]
-    still[:, joints] += np.random.default_rng(0).normal(scale=0.3, size=(k, len(joints)))  # degrees
-    motion = replace(m, values=np.vstack([still, m.values]))
+    motion, k = after_hold(m, float(hold), seed=0)
     f0, win = int(m.frame_start), int(round(0.5 * m.fps))
     return Trial(name, "cmu+hold", motion, [(f0 - win, f0 + win)] + list(full.windows), full.n_true + 1,
                  np.r_[np.full(k, len(full.label_names)), full.labels], full.label_names + ["hold"],
@@ -303,11 +309,7 @@ def _hold_trial(name: str, group: str, seed: int) -> Trial:
     20, 30, ... 70 s (by seed, cycling), with the sensor noise of the take (0.3 degrees)."""
     motion, truth = bs.make_synthetic_take(seed=seed)
     fps = float(motion.fps)
-    k = int(round((20.0 + 10.0 * (seed % 6)) * fps))
-    rng = np.random.default_rng(1000 + seed)
-    hold = np.repeat(motion.values[:1], k, axis=0)
-    hold[:, 6:] += rng.normal(scale=0.3, size=(k, hold.shape[1] - 6))  # joint angles, not the root
-    held = replace(motion, values=np.vstack([hold, motion.values]))
+    held, k = after_hold(motion, 20.0 + 10.0 * (seed % 6), seed=1000 + seed)
     win = int(round(0.5 * fps))
     windows = [(k - win, k + win)] + [(lo + k, hi + k) for lo, hi in truth.windows]
     labels = np.r_[np.full(k, len(truth.names)), np.asarray(truth.labels, dtype=int)]
