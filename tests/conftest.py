@@ -1,6 +1,8 @@
-"""Shared test helpers: where the project and the shared CMU data are."""
+"""Shared test helpers: where the project and the shared CMU data are, and a folder's state."""
 
+import hashlib
 import os
+import stat
 import sys
 from pathlib import Path
 
@@ -20,3 +22,25 @@ def cmu_dir():
     if not (CMU / "86_01.amc").is_file():
         pytest.skip(f"CMU data not found at {CMU} (set BSSEG_SHARED to the shared/ folder)")
     return CMU
+
+
+def _folder_state(folder):
+    """Every entry below ``folder`` by relative path: a link's target; a file's mode and a
+    digest of its bytes; any other entry's kind and mode."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        st = os.lstat(p)
+        if stat.S_ISLNK(st.st_mode):
+            entry = ("link", os.readlink(p))
+        elif stat.S_ISREG(st.st_mode):
+            entry = ("file", stat.S_IMODE(st.st_mode), hashlib.sha256(p.read_bytes()).hexdigest())
+        else:
+            entry = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode))
+        out[str(p.relative_to(folder))] = entry
+    return out
+
+
+@pytest.fixture
+def folder_state():
+    """``folder_state(folder)``: what is in the folder, to compare before and after a call."""
+    return _folder_state

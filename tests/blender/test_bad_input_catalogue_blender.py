@@ -12,7 +12,6 @@ operators and the batch command, each with its exact outcome.
 The command line's catalogue is tests/core/test_bad_input_catalogue.py.
 """
 
-import hashlib
 import io
 import json
 import os
@@ -346,15 +345,6 @@ def blend_folder(fresh, tmp_path):
     return tmp_path
 
 
-def _folder_state(folder):
-    out = {}
-    for p in sorted(folder.rglob("*")):
-        st = os.lstat(p)
-        digest = hashlib.sha256(p.read_bytes()).hexdigest() if stat.S_ISREG(st.st_mode) else None
-        out[str(p.relative_to(folder))] = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode), digest)
-    return out
-
-
 def _read_only(folder, name):
     os.chmod(folder / name, 0o444)
 
@@ -390,29 +380,30 @@ BATCH = [
 
 
 @pytest.mark.parametrize("args, setup, message", [c[1:] for c in BATCH], ids=[c[0] for c in BATCH])
-def test_batch_bad_input_exit_2_one_line_nothing_written(ext, blend_folder, monkeypatch, args, setup, message):
+def test_batch_bad_input_exit_2_one_line_nothing_written(ext, blend_folder, monkeypatch, folder_state, args, setup,
+                                                          message):
     monkeypatch.chdir(blend_folder)
     if setup is not None:
         setup(blend_folder)
-    before = _folder_state(blend_folder)
+    before = folder_state(blend_folder)
     out, err = io.StringIO(), io.StringIO()
     status = ext.operators.batch.run_batch(["scene.blend", *args], out=out, err=err)
     lines = err.getvalue().strip().splitlines()
     assert status == 2
     assert lines == ["bs_segment: error: " + message.format(folder=blend_folder)], err.getvalue()
-    assert _folder_state(blend_folder) == before
+    assert folder_state(blend_folder) == before
     assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
 
 
-def test_batch_writes_the_report_only_once_the_blend_is_saved(ext, blend_folder, monkeypatch):
+def test_batch_writes_the_report_only_once_the_blend_is_saved(ext, blend_folder, monkeypatch, folder_state):
     """A save that fails after the run leaves no report: the two outputs are written or neither."""
     monkeypatch.chdir(blend_folder)
     def failing_save(*_a, **_k):
         raise RuntimeError("Error: cannot open file for writing")
     monkeypatch.setattr(ext.operators.batch, "_save", failing_save)
-    before = _folder_state(blend_folder)
+    before = folder_state(blend_folder)
     err = io.StringIO()
     status = ext.operators.batch.run_batch(["scene.blend", "--json", "r.json", "--save", "-q"], out=io.StringIO(), err=err)
     assert status == 2
     assert err.getvalue() == "bs_segment: error: cannot save the .blend file: Error: cannot open file for writing\n"
-    assert _folder_state(blend_folder) == before
+    assert folder_state(blend_folder) == before

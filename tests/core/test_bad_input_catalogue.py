@@ -9,7 +9,6 @@ are grouped by the item of issue 12 they pin, then the cases that were already h
 The right answers (a symlink written through, modes, a broken pipe) follow the table.
 """
 
-import hashlib
 import os
 import stat
 import subprocess
@@ -237,36 +236,23 @@ CASES = [
 ]
 
 
-def _state(folder):
-    """Every entry of the folder: kind, mode and (for regular files) a digest of the bytes."""
-    out = {}
-    for p in sorted(folder.rglob("*")):
-        st = os.lstat(p)
-        if stat.S_ISLNK(st.st_mode):
-            out[p.name] = ("link", os.readlink(p))
-        elif stat.S_ISREG(st.st_mode):
-            out[p.name] = ("file", stat.S_IMODE(st.st_mode), hashlib.sha256(p.read_bytes()).hexdigest())
-        else:
-            out[p.name] = (stat.S_IFMT(st.st_mode), stat.S_IMODE(st.st_mode))
-    return out
-
-
 def _dev_full():
     return stat.S_ISCHR(os.stat("/dev/full").st_mode)
 
 
 @pytest.mark.parametrize("setup, argv, message", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_bad_input_exits_2_with_one_line_and_changes_nothing(tmp_path, monkeypatch, capsys, setup, argv, message):
+def test_bad_input_exits_2_with_one_line_and_changes_nothing(tmp_path, monkeypatch, capsys, folder_state, setup,
+                                                             argv, message):
     monkeypatch.chdir(tmp_path)
     if setup is not None:
         setup(tmp_path)
-    before = _state(tmp_path)
+    before = folder_state(tmp_path)
     status = cli.main(argv)
     out, err = capsys.readouterr()
     assert (status, out) == (2, "")
     lines = err.strip().splitlines()
     assert lines == ["error: " + message.format(folder=tmp_path.resolve())], err
-    assert _state(tmp_path) == before
+    assert folder_state(tmp_path) == before
     assert _dev_full()                          # /dev/full is still a device
 
 
