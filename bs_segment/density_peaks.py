@@ -99,7 +99,6 @@ class _Blocks:
         self.beta = dtype(beta)
         self.block = int(block)
         self.n = X.shape[0]
-        self.dtype = dtype
 
     def rows(self, start, stop, col_start=0, col_stop=None):
         """Distances from points ``start:stop`` to points ``col_start:col_stop``."""
@@ -110,27 +109,13 @@ class _Blocks:
         """Distances from the points ``idx`` to every point."""
         return self._finish(self.left[idx] @ self.right.T, self.v[idx], self.v)
 
-    def rows_into(self, start, stop, col_start, col_stop, buf, vbuf):
-        """``rows(start, stop, col_start, col_stop)`` written into the flat scratch arrays
-        ``buf``/``vbuf`` (reused from block to block: no fresh pages per block)."""
-        shape = (stop - start, col_stop - col_start)
-        d = buf[: shape[0] * shape[1]].reshape(shape)
-        np.matmul(self.left[start:stop], self.right[col_start:col_stop].T, out=d)
-        return self._finish(d, self.v[start:stop], self.v[col_start:col_stop],
-                            vbuf[: d.size].reshape(shape))
-
-    def scratch(self):
-        """Two flat buffers big enough for one block of rows against every column."""
-        size = min(self.block, self.n) * self.n
-        return np.empty(size, dtype=self.dtype), np.empty(size, dtype=self.dtype)
-
-    def _finish(self, d, vr, vc, dv=None):
+    def _finish(self, d, vr, vc):
         np.maximum(d, 0.0, out=d)
         np.sqrt(d, out=d)
         if self.alpha != 1.0:
             d *= self.alpha
         if self.beta != 0.0:
-            dv = np.subtract(vr[:, None], vc[None, :], out=dv)
+            dv = np.subtract(vr[:, None], vc[None, :])
             np.abs(dv, out=dv)
             if self.beta != 1.0:
                 dv *= self.beta

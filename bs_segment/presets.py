@@ -61,12 +61,6 @@ def _choice(options):
     return check
 
 
-def _bool(name, v):
-    if not isinstance(v, bool):
-        raise ParameterError(f"{name} must be true or false, got {v!r}")
-    return v
-
-
 def _bones(name, v):
     if v is None:
         return None
