@@ -139,7 +139,6 @@ class ModalSegment:
         self._show(context, None)
 
 
-
 class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
     """Segment the active armature's action into behaviours: markers at cuts, one NLA track per behaviour"""
     bl_idname = "bsseg.segment_action"
