@@ -97,6 +97,54 @@ def leave_one_take_out(trials, *, kcpd=None, log=lambda m: None):
     return out
 
 
+#: Step and bounds of the price margin's walk (:func:`price_margin`).
+MARGIN_STEP = 0.05
+MARGIN_BOUNDS = (1.0, 6.0)
+
+
+def price_margin(trials, *, step=MARGIN_STEP, bounds=MARGIN_BOUNDS):
+    """How far ``cut_penalty`` can move from the shipped default, the rest as shipped, before
+    the in-sample score on ``trials`` changes: walks down and up by ``step`` until the
+    micro correct / reported cuts differ (or ``bounds``). Returns ``{"shipped": price,
+    "score": (tp, rep, true), "low": p, "high": p, "below": (price, score) or None,
+    "above": ...}``: the score holds on ``[low, high]``; ``below`` and ``above`` are the
+    first prices past it and what they score."""
+    shipped = float(PRESETS["default"]["cut_penalty"])
+
+    def scored(price):
+        return _micro([_scored(bs.segment(t.motion, preset="default", cycle_rule="windows",
+                                          cut_penalty=price).cuts, t) for t in trials])
+
+    base = scored(shipped)
+    out = {"shipped": shipped, "score": base}
+    for side, sign in (("low", -1), ("high", 1)):
+        k, past = 0, None
+        while True:
+            price = round(shipped + sign * (k + 1) * step, 6)
+            if not bounds[0] <= price <= bounds[1]:
+                break
+            score = scored(price)
+            if score[:2] != base[:2]:
+                past = (price, score)
+                break
+            k += 1
+        out[side] = round(shipped + sign * k * step, 6)
+        out["below" if sign < 0 else "above"] = past
+    return out
+
+
+def render_margin(margin):
+    def cell(s):
+        return f"{s[0]}/{s[1]}/{s[2]}"
+
+    def past(p):
+        return "-" if p is None else f"{cell(p[1])} at {p[0]:g}"
+
+    return (f"price margin: the shipped default's in-sample {cell(margin['score'])} holds for cut_penalty "
+            f"{margin['low']:g}-{margin['high']:g} (shipped {margin['shipped']:g}, steps of {MARGIN_STEP:g}); "
+            f"below it {past(margin['below'])}, above it {past(margin['above'])}")
+
+
 def render(result, fixed):
     """Text table: per held take and micro, ours and the baselines. ``fixed`` maps a method's
     title to ``{trial: (tp, rep, true)}`` for the methods with nothing to choose."""
