@@ -47,7 +47,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
             most = phi.shape[0] // min_size - 1
             if p["n_cuts"] > most:
                 raise ParameterError(f"n_cuts={p['n_cuts']} needs {p['n_cuts'] + 1} clips of at least "
-                                     f"{p['min_segment_seconds']:g} s (min_segment_seconds): the take lasts "
+                                     f"{p['min_segment_seconds']:.3g} s (min_segment_seconds): the take lasts "
                                      f"{n / fps:.1f} s, room for at most {max(most, 0)} cuts")
             coarse = cuts_for_count(phi, n_cuts=p["n_cuts"], min_size=min_size)
         else:

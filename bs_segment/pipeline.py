@@ -116,6 +116,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     n = motion.n_frames
     if cuts is not None:
         cuts = check_cuts(cuts, n)
+    if p["n_cuts"] and "min_segment_seconds" not in params:
+        # told a count, the preset's shortest clip gives way: a take holds N cuts when every
+        # clip may be as short as half an even share of it (a shortest clip you set is kept)
+        p["min_segment_seconds"] = min(p["min_segment_seconds"], n / motion.fps / (2 * (p["n_cuts"] + 1)))
     X, names = pose_features(motion, rotation=p["rotation"], bones=p["bones"])
     step = analysis_step(motion.fps, p["analysis_fps"])
     if (n + step - 1) // step < MIN_ANALYSIS_SAMPLES:

@@ -92,7 +92,8 @@ PARAMETERS = {
                  "how cuts are found: paper (Section IV.B: where a key word's stretch ends) or kernel "
                  "(the least penalised kernel cost of the clips, change_points.py)"),
     "lone_letter_seconds": (_num(0.0), "paper: a lone letter lasting longer is its own behaviour (600 frames at 120 fps)"),
-    "min_segment_seconds": (_num(0.0, 3600.0), "kernel: the shortest clip, in seconds"),
+    "min_segment_seconds": (_num(0.0, 3600.0), "kernel: the shortest clip, in seconds (with n_cuts and not set: "
+                                               "at most half an even share of the take)"),
     "n_cuts": (_num(0, 10000, integer=True), "kernel: cut the take exactly this many times (0: as many as the "
                                             "penalty pays for)"),
     "cut_penalty": (_num(0.0, 3600.0, lo_open=True),

@@ -62,7 +62,8 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     min_segment_seconds: FloatProperty(
         name="Shortest Clip",
         description="No clip is shorter than this; raise it when a behaviour is cut into pieces, "
-                    "lower it to keep brief behaviours",
+                    "lower it to keep brief behaviours. Left at the preset's value with a Number of Cuts, "
+                    "it gives way to half an even share of the action",
         default=float(_DEFAULTS.get("min_segment_seconds") or 3.0), min=0.0, soft_max=20.0, unit='TIME_ABSOLUTE',
     )
     use_custom: BoolProperty(

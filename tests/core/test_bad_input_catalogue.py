@@ -156,6 +156,10 @@ CASES = [
     ("n-cuts-negative", _take, ["segment", "take.csv", "--fps", "30", "--n-cuts", "-1"],
      "n_cuts must be >= 0, got -1"),
     ("n-cuts-too-many", _take, ["segment", "take.csv", "--fps", "30", "--n-cuts", "500"],
+     "n_cuts=500 needs 501 clips of at least 0.00599 s (min_segment_seconds): the take lasts 6.0 s, "
+     "room for at most 89 cuts"),
+    ("n-cuts-too-many-for-the-floor", _take,
+     ["segment", "take.csv", "--fps", "30", "--n-cuts", "500", "--min-segment-seconds", "3"],
      "n_cuts=500 needs 501 clips of at least 3 s (min_segment_seconds): the take lasts 6.0 s, "
      "room for at most 1 cuts"),
     ("n-cuts-paper", _take, ["segment", "take.csv", "--fps", "30", "--preset", "paper", "--n-cuts", "2"],

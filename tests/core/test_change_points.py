@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import bs_segment as bs
+from bs_segment import evaluate
 from bs_segment.change_points import (cuts_for_count, group_clips, half_life, kernel_features, penalized_cuts,
                                       refine_cuts, segment_costs, standardize)
 from bs_segment.features import travel_features
@@ -135,6 +136,21 @@ def test_the_pipeline_is_told_the_count_and_the_shortest_clip():
     assert all(s.length >= 12.0 * motion.fps for s in r.segments)
     with pytest.raises(ParameterError):
         bs.segment(motion, preset="paper", n_cuts=2)
+
+
+def test_told_a_count_the_presets_shortest_clip_gives_way_but_one_you_set_is_kept():
+    motion, truth = bs.make_synthetic_take(seed=4, sequence=[0, 1, 2, 3, 0, 1, 2, 3], clip_seconds=(2.0, 3.0))
+    seconds = motion.n_frames / motion.fps                    # about 20 s: 8 clips of 3 s do not fit
+    r = bs.segment(motion, n_cuts=7)
+    assert len(r.cuts) == 7
+    assert r.params["min_segment_seconds"] == pytest.approx(seconds / 16)   # half an even share
+    assert min(s.length for s in r.segments) < 3.0 * motion.fps
+    assert evaluate.precision_recall(list(r.cuts), truth.windows).tp >= 6
+    with pytest.raises(ParameterError, match="room for at most"):
+        bs.segment(motion, n_cuts=7, min_segment_seconds=3.0)
+    # a take with room keeps the preset's 3 s when half an even share is longer
+    long, _ = bs.make_synthetic_take(seed=0)
+    assert bs.segment(long, n_cuts=1).params["min_segment_seconds"] == 3.0
 
 
 def test_given_cuts_are_kept_and_clips_grouped():
