@@ -835,7 +835,7 @@ def run_take_out(real, runs_by_trial, method_keys):
         if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
             fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"], runs_by_trial[t.name][key]["n_reported"],
                                                   runs_by_trial[t.name][key]["n_true"]) for t in real}
-    result["margin"] = take_out.price_margin(real)
+    result["margin"] = take_out.price_margin(real, shipped_scores=result["in_sample_default"])
     result["text"] = take_out.render(result, fixed) + "\n" + take_out.render_margin(result["margin"])
     return result
 

@@ -102,45 +102,44 @@ MARGIN_STEP = 0.05
 MARGIN_BOUNDS = (1.0, 6.0)
 
 
-def price_margin(trials, *, step=MARGIN_STEP, bounds=MARGIN_BOUNDS):
+def price_margin(trials, *, shipped_scores=None, step=MARGIN_STEP, bounds=MARGIN_BOUNDS):
     """How far ``cut_penalty`` can move from the shipped default, the rest as shipped, before
     the in-sample score on ``trials`` changes: walks down and up by ``step`` until the
-    micro correct / reported cuts differ (or ``bounds``). Returns ``{"shipped": price,
-    "score": (tp, rep, true), "low": p, "high": p, "below": (price, score) or None,
-    "above": ...}``: the score holds on ``[low, high]``; ``below`` and ``above`` are the
-    first prices past it and what they score."""
+    micro correct / reported cuts differ (or ``bounds``). ``shipped_scores`` (``{trial:
+    (tp, rep, true)}``, as :func:`leave_one_take_out` gives them) spares scoring the shipped
+    default again. Returns
+    ``{"shipped": price, "score": (tp, rep, true), "low": p, "high": p, "below": (price,
+    score) or None, "above": ...}``: the score holds on ``[low, high]``; ``below`` and
+    ``above`` are the first prices past it and what they score."""
     shipped = float(PRESETS["default"]["cut_penalty"])
 
     def scored(price):
         return _micro([_scored(bs.segment(t.motion, preset="default", cycle_rule="windows",
                                           cut_penalty=price).cuts, t) for t in trials])
 
-    base = scored(shipped)
+    base = scored(shipped) if shipped_scores is None else _micro([shipped_scores[t.name] for t in trials])
     out = {"shipped": shipped, "score": base}
-    for side, sign in (("low", -1), ("high", 1)):
-        k, past = 0, None
-        while True:
-            price = round(shipped + sign * (k + 1) * step, 6)
-            if not bounds[0] <= price <= bounds[1]:
-                break
+    for end, beyond, sign in (("low", "below", -1), ("high", "above", 1)):
+        k, out[beyond] = 0, None
+        while bounds[0] <= (price := round(shipped + sign * (k + 1) * step, 6)) <= bounds[1]:
             score = scored(price)
             if score[:2] != base[:2]:
-                past = (price, score)
+                out[beyond] = (price, score)
                 break
             k += 1
-        out[side] = round(shipped + sign * k * step, 6)
-        out["below" if sign < 0 else "above"] = past
+        out[end] = round(shipped + sign * k * step, 6)
     return out
 
 
+def _cell(s):
+    return f"{s[0]}/{s[1]}/{s[2]}"
+
+
 def render_margin(margin):
-    def cell(s):
-        return f"{s[0]}/{s[1]}/{s[2]}"
-
     def past(p):
-        return "-" if p is None else f"{cell(p[1])} at {p[0]:g}"
+        return "-" if p is None else f"{_cell(p[1])} at {p[0]:g}"
 
-    return (f"price margin: the shipped default's in-sample {cell(margin['score'])} holds for cut_penalty "
+    return (f"price margin: the shipped default's in-sample {_cell(margin['score'])} holds for cut_penalty "
             f"{margin['low']:g}-{margin['high']:g} (shipped {margin['shipped']:g}, steps of {MARGIN_STEP:g}); "
             f"below it {past(margin['below'])}, above it {past(margin['above'])}")
 
@@ -150,23 +149,20 @@ def render(result, fixed):
     title to ``{trial: (tp, rep, true)}`` for the methods with nothing to choose."""
     from accuracy import table  # the bench's table layout
 
-    def cell(s):
-        return f"{s[0]}/{s[1]}/{s[2]}"
-
     header = ["held take", "ours (chosen on the others)", "ours chose", "KernelCPD pen (chosen)"] + list(fixed)
     rows = []
     for f in result["folds"]:
         c = f["ours_choice"]
         chose = f"price {c['cut_penalty']:g}, refine {c['refine_seconds']:g} s, travel {c['travel_weight']:g}"
-        k = f"{cell(f['kcpd'])} (pen {f['kcpd_choice']:g})" if "kcpd" in f else "-"
-        rows.append([f["held"], cell(f["ours"]), chose, k] + [cell(v[f["held"]]) for v in fixed.values()])
+        k = f"{_cell(f['kcpd'])} (pen {f['kcpd_choice']:g})" if "kcpd" in f else "-"
+        rows.append([f["held"], _cell(f["ours"]), chose, k] + [_cell(v[f["held"]]) for v in fixed.values()])
     rows.append([])
 
     def prf(s):
         tp, rep, true = s
         p = tp / rep if rep else 0.0
         r = tp / true if true else 0.0
-        return f"{cell(s)}  P {p:.2f} R {r:.2f} F1 {f1(*s):.2f}"
+        return f"{_cell(s)}  P {p:.2f} R {r:.2f} F1 {f1(*s):.2f}"
 
     m = result["micro"]
     rows.append(["micro", prf(m["ours"]), "", prf(m["kcpd"]) if "kcpd" in m else "-"]
@@ -176,4 +172,4 @@ def render(result, fixed):
     return ("Leave-one-take-out over the real takes (correct/reported/true cuts; every value chosen from data is "
             "chosen on the other takes, then the held take is scored)\n" + text
             + "\nin-sample, the shipped default on every take (its values are the ones every fold chose or not): "
-            + prf(_micro(list(ins.values()))) + "  (" + ", ".join(f"{n} {cell(s)}" for n, s in ins.items()) + ")")
+            + prf(_micro(list(ins.values()))) + "  (" + ", ".join(f"{n} {_cell(s)}" for n, s in ins.items()) + ")")
