@@ -1,0 +1,209 @@
+"""The library run: checks, resume, the workers, and the index kept up to date."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass, field
+
+from ..errors import BSSegmentError
+from ..report import write_text_atomic
+from .cluster import DaskClient, run_dask
+from .index import (INDEX_NAME, entry_from_report, failed_entry, previous_outcome, read_index, report_name,
+                    plain, settings_key, write_index)
+from .lock import lock as _lock, unlock as _unlock
+from .memory import available_memory
+from .pool import run_pool
+from .progress import Progress
+from .stop import Interrupted, StopSignals
+from .takes import TAKE_SUFFIXES, file_sha256, find_takes
+from .worker import Task
+
+__all__ = ["LibraryResult", "run_library"]
+
+#: The index and the clip table are rewritten at most this often while a run goes on.
+FLUSH_SECONDS = 5.0
+
+
+@dataclass
+class LibraryResult:
+    """What a run did: take paths by outcome (``failed`` holds ``(take, error)``)."""
+
+    out: str
+    segmented: list = field(default_factory=list)
+    skipped: list = field(default_factory=list)
+    failed: list = field(default_factory=list)
+    interrupted: bool = False
+    seconds: float = 0.0
+
+    @property
+    def exit_status(self):
+        return 130 if self.interrupted else (1 if self.failed else 0)
+
+
+def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides=None, jobs=None,
+                max_memory=None, dask=None, retry_failed=False, progress=None, quiet=False, runner=None,
+                suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None):
+    """Segment every take under ``sources`` into ``out`` (see the module docstring).
+
+    Parameters
+    ----------
+    sources : list of path-like
+        Files or folders.
+    out : path-like
+        Output folder (made when missing; must not hold a source).
+    asf, fps : optional
+        Skeleton for every ``.amc``; frame rate for arrays (and BVH/AMC overrides).
+    preset, overrides
+        Core parameters (validated before anything runs).
+    jobs : int, optional
+        Takes at once (default: the cores this process may use).
+    max_memory : int, optional
+        Bytes the running takes may use together (default: 80 % of the free memory).
+    dask : str, optional
+        ``"local"`` (a LocalCluster of ``jobs`` workers) or a scheduler address.
+    retry_failed : bool
+        Try takes that failed the same way before again.
+    progress : file-like, optional
+        Where the progress goes (default stderr).
+    runner : callable, optional
+        ``runner(tasks, on_result, check)`` instead of the process pool or Dask (the Blender
+        batch command processes its takes itself): ``on_result(task, status, payload)`` for
+        each take, ``check()`` between takes (it raises when the run is to stop).
+    suffixes : tuple of str
+        The file types that are takes.
+    settings_extra : dict, optional
+        The runner's own settings: part of the resume key.
+    outputs : callable, optional
+        ``outputs(take)``: further files (relative to ``out``) a finished take has made,
+        which must exist for it to be skipped.
+
+    Returns
+    -------
+    LibraryResult
+
+    Raises
+    ------
+    BSSegmentError
+        Bad arguments: nothing was run or written.
+    """
+    from ..presets import resolve_params
+
+    t_start = time.perf_counter()
+    overrides = dict(overrides or {})
+    params = resolve_params(preset, **overrides)
+    if fps is not None and not (fps > 0):
+        raise BSSegmentError(f"--fps must be > 0, got {fps}")
+    if jobs is None:
+        jobs = _cores()
+    if int(jobs) != jobs or jobs < 1:
+        raise BSSegmentError(f"--jobs must be a whole number >= 1, got {jobs}")
+    jobs = int(jobs)
+    if asf is not None and not os.path.isfile(asf):
+        raise BSSegmentError(f"--asf {asf}: no such file")
+    out = os.path.abspath(os.fspath(out))
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise BSSegmentError(f"--out {out}: not a folder")
+    _, takes = find_takes(sources, asf=asf, exclude=out, suffixes=suffixes)
+    for t in takes:
+        if os.path.realpath(t.path).startswith(os.path.realpath(out) + os.sep):
+            raise BSSegmentError(f"--out {out} holds the source {t.path}: choose an output folder outside the sources")
+    explicit_budget = max_memory is not None
+    if max_memory is None:
+        free = available_memory()
+        max_memory = int(0.8 * free) if free else None
+    cluster = DaskClient(dask, jobs) if dask and runner is None else None
+    try:
+        return _run(takes, out, cluster, fps=fps, preset=preset, overrides=overrides, params=params,
+                    jobs=jobs, max_memory=max_memory, explicit_budget=explicit_budget, retry_failed=retry_failed,
+                    progress=progress, quiet=quiet, runner=runner, settings_extra=settings_extra,
+                    outputs=outputs, t_start=t_start)
+    finally:
+        if cluster is not None:
+            cluster.close()
+
+
+def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memory, explicit_budget,
+         retry_failed, progress, quiet, runner, settings_extra, outputs, t_start):
+    os.makedirs(out, exist_ok=True)
+    lock = _lock(out)
+    stream = progress or sys.stderr
+    result = LibraryResult(out=out)
+    previous = read_index(os.path.join(out, INDEX_NAME))
+    entries = dict(previous)
+    settings = settings_key(preset, params, fps, settings_extra)
+    meter = Progress(len(takes), stream, quiet)
+    last_flush = [time.perf_counter()]
+
+    def flush(force=False):
+        if force or time.perf_counter() - last_flush[0] >= FLUSH_SECONDS:
+            write_index(out, entries)
+            last_flush[0] = time.perf_counter()
+
+    stop = StopSignals()
+    try:
+        with stop:
+            tasks = []
+            for take in takes:
+                stop.check()
+                library = {"sha256": file_sha256(take.path),
+                           "asf_sha256": file_sha256(take.asf) if take.asf and os.path.isfile(take.asf) else None,
+                           "settings": settings}
+                done = previous_outcome(previous.get(take.rel), take, library, out, retry_failed, outputs)
+                if done is not None:
+                    entries[take.rel] = done
+                    result.skipped.append(take.rel)
+                    if done["status"] != "ok":
+                        result.failed.append((take.rel, done["error"]))
+                    meter.add("skipped")
+                    continue
+                task = Task(path=take.path, rel=take.rel, asf=take.asf, fps=fps, preset=preset,
+                            overrides=plain(overrides), library=library)
+                tasks.append((take, task))
+            flush(force=True)
+            by_rel = {task.rel: take for take, task in tasks}
+
+            def on_result(task, status, payload):
+                take = by_rel[task.rel]
+                if status == "ok":
+                    path = os.path.join(out, report_name(take.rel))
+                    os.makedirs(os.path.dirname(path), exist_ok=True)
+                    write_text_atomic(json.dumps(payload, indent=2) + "\n", path)
+                    entries[take.rel] = entry_from_report(payload, take, task.library)
+                    if outputs:
+                        entries[take.rel]["outputs"] = outputs(take.rel)
+                    result.segmented.append(take.rel)
+                    meter.add("ok", take.rel)
+                else:
+                    entries[take.rel] = failed_entry(take, task.library, payload, kind=status)
+                    result.failed.append((take.rel, payload))
+                    meter.add("failed", take.rel, payload)
+                flush()
+
+            pending = [task for _, task in tasks]
+            if runner is not None:
+                runner(pending, on_result, stop.check)
+            elif cluster is not None:
+                run_dask(pending, on_result, stop.check, cluster, max_memory if explicit_budget else None, params)
+            else:
+                run_pool(pending, on_result, stop.check, jobs, max_memory, params)
+    except (KeyboardInterrupt, Interrupted):
+        result.interrupted = True
+    finally:
+        try:
+            flush(force=True)
+            meter.end()
+        finally:
+            _unlock(lock)
+    result.failed.sort()
+    result.seconds = time.perf_counter() - t_start
+    return result
+
+
+def _cores():
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
