@@ -8,15 +8,34 @@ a run-length letter string, key words, cut points and cycles. See docs/core-api.
 >>> result = bs.segment(motion)
 """
 
+import importlib
+
 from .errors import BSSegmentError, MotionError, MotionFileError, ParameterError
-from .io import read_amc, read_asf, read_bvh, read_motion
-from .motion import Joint, Motion
-from .pipeline import Segmentation, segment
-from .presets import PARAMETERS, PRESETS
-from .report import SCHEMA, to_report
-from .synthetic import SyntheticTruth, make_synthetic_take
 
 __version__ = "0.1.0"
+
+#: The public names and their modules, imported when first used (PEP 562): ``import bs_segment``
+#: and the command line's start import no numpy, so a Ctrl-C while the modules load is the
+#: command's own clean ``error: interrupted``.
+_LAZY = {
+    "read_motion": ".io", "read_amc": ".io", "read_asf": ".io", "read_bvh": ".io",
+    "Joint": ".motion", "Motion": ".motion", "Segmentation": ".pipeline", "segment": ".pipeline",
+    "PARAMETERS": ".presets", "PRESETS": ".presets", "SCHEMA": ".report", "to_report": ".report",
+    "SyntheticTruth": ".synthetic", "make_synthetic_take": ".synthetic",
+}
+
+
+def __getattr__(name):
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "BSSegmentError", "MotionError", "MotionFileError", "ParameterError",
