@@ -17,10 +17,11 @@ from . import __version__
 from .errors import BSSegmentError
 from .evaluate import micro_average, precision_recall, read_ground_truth
 from .io import input_files, read_motion
-from .output_files import check_outputs
+from .io._text import check_regular
+from .output_files import check_outputs, commit_all, prepare
 from .pipeline import segment
 from .presets import PARAMETERS, PRESETS
-from .report import to_report, write_json_atomic, write_text_atomic
+from .report import json_text, to_report, write_text_atomic
 from .svg import render_svg
 
 __all__ = ["main"]
@@ -114,9 +115,13 @@ def _seed(text):
 
 
 def _inputs(args):
-    """Every file the command reads: never written over."""
+    """Every file the command reads (never written over), each refused by type before it is
+    opened: a FIFO, a device or a folder is an error, not a read that blocks."""
     files = input_files(args.file, asf=args.asf) if getattr(args, "file", None) else []
-    return files + [f for f in (getattr(args, "ground_truth", None),) if f]
+    files += [f for f in (getattr(args, "ground_truth", None),) if f]
+    for f in files:
+        check_regular(f)
+    return files
 
 
 def _truth_for(args, motion):
@@ -136,6 +141,8 @@ def _guess_trial(source):
 
 
 def cmd_segment(args):
+    if args.json == "-" and sys.stdout is None:
+        raise BSSegmentError("--json -: standard output is closed")
     inputs = _inputs(args)
     check_outputs({"--json": args.json, "--svg": args.svg}, inputs=inputs)
     t0 = time.perf_counter()
@@ -150,20 +157,28 @@ def cmd_segment(args):
         extra = {"evaluation": {"trial": trial.name, "tp": pr.tp, "reported": pr.n_reported, "true": pr.n_true,
                                 "precision": pr.precision, "recall": pr.recall}}
     rep = to_report(result, motion, timing={"read": t_read}, extra=extra)
-    if args.svg:
-        truth = None
-        if trial is not None:
-            truth = (trial.labels_per_frame(motion.n_frames, motion.frame_start),
-                     [(lo - motion.frame_start, hi - motion.frame_start) for lo, hi in trial.windows])
-        write_text_atomic(render_svg(result, title=motion.source or "", frame_start=motion.frame_start,
-                                      truth=truth, score=extra["evaluation"] if extra else None),
-                          args.svg, inputs=inputs, label="--svg")
+    # every output is written beside its target first, then all are renamed: together or not at all
+    pending = []
+    try:
+        if args.svg:
+            truth = None
+            if trial is not None:
+                truth = (trial.labels_per_frame(motion.n_frames, motion.frame_start),
+                         [(lo - motion.frame_start, hi - motion.frame_start) for lo, hi in trial.windows])
+            pending.append(prepare(args.svg, render_svg(result, title=motion.source or "",
+                                                        frame_start=motion.frame_start, truth=truth,
+                                                        score=extra["evaluation"] if extra else None),
+                                   inputs=inputs, label="--svg"))
+        if args.json not in (None, "-"):
+            pending.append(prepare(args.json, json_text(rep), inputs=inputs, label="--json"))
+        commit_all(pending)
+    finally:
+        for p in pending:
+            p.discard()
     if args.json == "-":
         json.dump(rep, sys.stdout, indent=2)
         sys.stdout.write("\n")
     else:
-        if args.json:
-            write_json_atomic(rep, args.json, inputs=inputs, label="--json")
         _print_summary(rep)
     return 0
 
@@ -193,6 +208,7 @@ def _print_summary(rep):
 
 
 def cmd_evaluate(args):
+    _inputs(args)
     motion = read_motion(args.file, asf=args.asf, fps=args.fps)
     trial = _truth_for(args, motion)
     result = segment(motion, preset=args.preset, progress=_Progress(args.quiet), **_overrides(args))
@@ -306,7 +322,8 @@ def main(argv=None):
         if not getattr(args, "func", None):
             raise _UsageError("choose a command: segment, evaluate, library or demo")
         status = args.func(args)
-        sys.stdout.flush()          # a closed pipe shows here, not at exit
+        if sys.stdout is not None:
+            sys.stdout.flush()      # a closed pipe shows here, not at exit
         return status
     except _UsageError as exc:
         sys.stderr.write(f"error: {exc} (try --help)\n")

@@ -9,9 +9,10 @@ from ..motion import check_fps
 from .amc import CMU_FPS, read_amc
 from .array import read_array
 from .asf import Bone, Skeleton, read_asf
+from ._text import hash_reads
 from .bvh import read_bvh
 
-__all__ = ["read_motion", "input_files", "read_amc", "read_asf", "read_bvh", "read_array", "Skeleton", "Bone", "CMU_FPS"]
+__all__ = ["read_motion", "input_files", "hash_reads", "read_amc", "read_asf", "read_bvh", "read_array", "Skeleton", "Bone", "CMU_FPS"]
 
 
 def read_motion(path, *, asf=None, fps=None):

@@ -1,8 +1,20 @@
-"""Reading text motion files: encoding, line endings, clear errors."""
+"""Opening and reading motion files: regular files only, encoding, line endings, clear errors.
+
+Every reader opens its file through :func:`read_file` (or :func:`read_lines`), which
+refuses what is not a regular file (a FIFO, a device, a socket, a folder) by its type
+before opening it, so nothing blocks on a pipe or reads a device. Inside
+:func:`hash_reads`, the bytes a reader reads of a file are hashed as they are read (the
+library hashes each take from the same read that parses it).
+"""
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import errno
+import hashlib
 import os
+import stat
 
 from ..errors import MotionFileError
 
@@ -41,18 +53,137 @@ def _read_bounded(fh, p):
     return b"".join(parts)
 
 
-def read_file(path, read):
-    """``read(fh)`` on ``path`` opened for binary reading; a missing file, a folder or an
-    unreadable file is a MotionFileError that says which."""
+_KINDS = ((stat.S_ISDIR, "is a directory, not a file"), (stat.S_ISFIFO, "is a FIFO, not a regular file"),
+          (stat.S_ISCHR, "is a character device, not a regular file"),
+          (stat.S_ISBLK, "is a block device, not a regular file"), (stat.S_ISSOCK, "is a socket, not a regular file"))
+
+
+def _kind_problem(st):
+    for test, what in _KINDS:
+        if test(st.st_mode):
+            return what
+    return None if stat.S_ISREG(st.st_mode) else "is not a regular file"
+
+
+def check_regular(path):
+    """``os.stat`` of ``path`` when it is a regular file (also through a symlink), else a
+    MotionFileError that says what it is instead: missing, a dangling symlink, a symlink loop,
+    a folder, a FIFO, a device, a socket, or not readable. Nothing is opened."""
+    p = os.fspath(path)
     try:
-        with open(path, "rb") as fh:
-            return read(fh)
+        st = os.stat(p)
     except FileNotFoundError:
-        raise MotionFileError(path, "no such file") from None
-    except IsADirectoryError:
-        raise MotionFileError(path, "is a directory, not a file") from None
+        if os.path.islink(p):
+            raise MotionFileError(p, f"a symlink to {os.readlink(p)}, which does not exist") from None
+        raise MotionFileError(p, "no such file") from None
     except OSError as exc:
-        raise MotionFileError(path, f"cannot read: {exc.strerror or exc}") from None
+        if exc.errno == errno.ELOOP:
+            raise MotionFileError(p, "a symlink loop") from None
+        raise MotionFileError(p, f"cannot read: {exc.strerror or exc}") from None
+    what = _kind_problem(st)
+    if what:
+        raise MotionFileError(p, what)
+    return st
+
+
+def open_regular(path):
+    """``path`` opened for binary reading, refused by type first (:func:`check_regular`) and
+    checked again on the open file (opened non-blocking, so a FIFO put in its place cannot
+    block). Errors are MotionFileErrors naming the file."""
+    p = os.fspath(path)
+    check_regular(p)
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise MotionFileError(p, "no such file") from None
+    except IsADirectoryError:
+        raise MotionFileError(p, "is a directory, not a file") from None
+    except OSError as exc:
+        raise MotionFileError(p, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        what = _kind_problem(os.fstat(fd))
+        if what:
+            raise MotionFileError(p, what)
+        if hasattr(os, "set_blocking"):
+            os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+_HASHES = contextvars.ContextVar("bs_segment_hashes", default=None)
+
+
+class HashedRead:
+    """The SHA-256 of the bytes read of one file inside :func:`hash_reads`; ``complete`` when the
+    file was read to its end (only then is :meth:`hexdigest` the file's hash)."""
+
+    def __init__(self, path):
+        self.path = os.fspath(path)
+        self.sha = hashlib.sha256()
+        self.complete = False
+
+    def hexdigest(self):
+        return self.sha.hexdigest() if self.complete else None
+
+
+@contextlib.contextmanager
+def hash_reads(path):
+    """Hash the bytes the readers read of ``path`` while the block runs (yields a :class:`HashedRead`).
+
+    A reader that stops before the end has the rest read and hashed when it returns or fails,
+    so the hash is the whole file's, from the one read that parsed it.
+    """
+    h = HashedRead(path)
+    token = _HASHES.set(h)
+    try:
+        yield h
+    finally:
+        _HASHES.reset(token)
+
+
+class _Hashing:
+    """A binary file whose reads feed a hash (numpy and the text readers call read/readinto)."""
+
+    def __init__(self, fh, h):
+        self.fh, self.h = fh, h
+
+    def read(self, n=-1):
+        data = self.fh.read(n)
+        self.h.sha.update(data)
+        return data
+
+    def readinto(self, buf):
+        n = self.fh.readinto(buf)
+        self.h.sha.update(memoryview(buf)[:n])
+        return n
+
+    def fileno(self):
+        return self.fh.fileno()
+
+    def drain(self):
+        for block in iter(lambda: self.fh.read(1 << 20), b""):
+            self.h.sha.update(block)
+        self.h.complete = True
+
+
+def read_file(path, read):
+    """``read(fh)`` on ``path`` opened for binary reading (:func:`open_regular`): a missing file,
+    a folder, a FIFO, a device or an unreadable file is a MotionFileError that says which."""
+    p = os.fspath(path)
+    h = _HASHES.get()
+    with open_regular(p) as fh:
+        try:
+            if h is None or h.path != p:
+                return read(fh)
+            wrapped = _Hashing(fh, h)
+            try:
+                return read(wrapped)
+            finally:
+                wrapped.drain()
+        except OSError as exc:
+            raise MotionFileError(p, f"cannot read: {exc.strerror or exc}") from None
 
 
 def read_lines(path):

@@ -23,26 +23,26 @@ MAX_NPY_BYTES = 1 << 32
 
 
 def _npy_header(fh, path):
-    """(shape, dtype) from the .npy header, before any data is read."""
+    """(shape, fortran_order, dtype) from the .npy header, before any data is read."""
     fmt = np.lib.format
-    head = fh.read(len(fmt.MAGIC_PREFIX))
+    head = fh.read(len(fmt.MAGIC_PREFIX) + 2)
     if not head:
         raise MotionFileError(path, "empty file")
-    if head != fmt.MAGIC_PREFIX:
+    if head[:len(fmt.MAGIC_PREFIX)] != fmt.MAGIC_PREFIX:
         raise MotionFileError(path, "not a .npy array (no .npy header)")
-    fh.seek(0)
     try:
-        version = fmt.read_magic(fh)
+        version = (head[-2], head[-1])
         header = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
-        shape, _fortran, dtype = header(fh)
-    except (ValueError, OSError, EOFError) as exc:
-        msg = " ".join(str(exc).split()) or exc.__class__.__name__
+        return header(fh)
+    except Exception as exc:  # noqa: BLE001 - numpy parses the header as Python literals: any failure is a bad file
+        text = exc.args[0] if exc.args and isinstance(exc.args[0], str) else str(exc)
+        msg = " ".join(text.split()) or exc.__class__.__name__
         raise MotionFileError(path, f"not a readable .npy array ({msg})") from None
-    return shape, dtype
 
 
-def _read_npy(path):
-    shape, dtype = read_file(path, lambda fh: _npy_header(fh, path))
+def _npy_values(fh, path):
+    """The array of a .npy file, its header checked before the data is read (from this one open)."""
+    shape, fortran, dtype = _npy_header(fh, path)
     if len(shape) != 2 or shape[0] == 0 or shape[1] == 0:
         raise MotionFileError(path, f"expected a 2-D array of at least one frame and one channel "
                                     f"(frames x channels), got shape {tuple(shape)}")
@@ -52,11 +52,14 @@ def _read_npy(path):
     if nbytes > MAX_NPY_BYTES:
         raise MotionFileError(path, f"{nbytes / (1 << 20):g} MiB of data is larger than the "
                                     f"{MAX_NPY_BYTES / (1 << 20):g} MiB limit for .npy motions")
-    try:
-        return np.load(path, allow_pickle=False)
-    except (ValueError, OSError, EOFError) as exc:
-        msg = " ".join(str(exc).split()) or exc.__class__.__name__
-        raise MotionFileError(path, f"not a readable .npy array ({msg})") from None
+    data = fh.read(nbytes)
+    if len(data) < nbytes:
+        raise MotionFileError(path, f"not a readable .npy array (truncated: {len(data)} of {nbytes} bytes of data)")
+    return np.frombuffer(data, dtype=dtype).reshape(shape, order="F" if fortran else "C")
+
+
+def _read_npy(path):
+    return read_file(path, lambda fh: _npy_values(fh, path))
 
 
 def read_array(path, *, fps=None, frame_start=0) -> Motion:
@@ -107,5 +110,7 @@ def read_array(path, *, fps=None, frame_start=0) -> Motion:
             raise MotionFileError(path, "the frame column must count up by one")
         frame_start = int(frames[0])
         values, names = values[:, 1:], names[1:]
+        if not names:
+            raise MotionFileError(path, "only a frame column: no channel to segment")
     return Motion.from_array(values, fps=fps, channels=names, frame_start=frame_start,
                              source=os.path.basename(path))

@@ -9,16 +9,20 @@ are grouped by the item of issue 12 they pin, then the cases that were already h
 The right answers (a symlink written through, modes, a broken pipe) follow the table.
 """
 
+import errno
 import os
 import stat
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from bs_segment import cli
+from bs_segment import errors as bs_errors
+from bs_segment import output_files
 from bs_segment.io import _text
 from test_readers import ASF, BVH, amc_text
 
@@ -77,6 +81,14 @@ def _long_line(folder):
     (folder / "long.csv").write_text("1," * (_text.MAX_LINE_CHARS // 2 + 10) + "1\n")
 
 
+def _npy_bad_header(folder):
+    """A .npy file whose header dict does not tokenize (an open triple-quoted string)."""
+    import struct
+    bad = b"{'descr': '<f8', 'fortran_order': False, 'shape': (3, 3 \"\"\"x"
+    bad += b" " * (64 - 10 - len(bad) - 1) + b"\n"
+    (folder / "e.npy").write_bytes(b"\x93NUMPY\x01\x00" + struct.pack("<H", len(bad)) + bad + bytes(72))
+
+
 def _both(*makers):
     def make(folder):
         for m in makers:
@@ -125,7 +137,7 @@ CASES = [
      "argument --fps: must be a frame rate from 1 to 10000 frames per second, got 0 (try --help)"),
     # 7. bounded reads
     ("csv-is-dev-zero", _symlink("z.csv", "/dev/zero"), ["segment", "z.csv", "--fps", "30"],
-     "z.csv: binary data, not a text motion file"),
+     "z.csv: is a character device, not a regular file"),
     ("csv-one-long-line", _long_line, ["segment", "long.csv", "--fps", "30"],
      f"long.csv:1: a line of {2 * (_text.MAX_LINE_CHARS // 2 + 10) + 1} characters, longer than the "
      f"{_text.MAX_LINE_CHARS} a motion file's line may have"),
@@ -234,6 +246,32 @@ CASES = [
      "samples (need at least 10)"),
     ("constant-pose", _write("c.csv",
      "1,2\n" * 400), ["segment", "c.csv", "--fps", "30"], "the pose never changes: nothing to segment"),
+    # issue 22: inputs that are not regular files are refused by type, before they are opened
+    ("csv-is-fifo", _fifo("p.csv"), ["segment", "p.csv", "--fps", "30"], "p.csv: is a FIFO, not a regular file"),
+    ("bvh-is-fifo", _fifo("p.bvh"), ["segment", "p.bvh"], "p.bvh: is a FIFO, not a regular file"),
+    ("amc-is-fifo", _both(_write("t.asf", ASF), _fifo("t_01.amc")), ["segment", "t_01.amc"],
+     "t_01.amc: is a FIFO, not a regular file"),
+    ("asf-is-fifo", _both(_write("t_01.amc", amc_text()), _fifo("s.asf")), ["segment", "t_01.amc", "--asf", "s.asf"],
+     "s.asf: is a FIFO, not a regular file"),
+    ("npy-is-fifo", _fifo("p.npy"), ["segment", "p.npy", "--fps", "30"], "p.npy: is a FIFO, not a regular file"),
+    ("ground-truth-is-fifo", _both(_take, _fifo("gt.txt")),
+     ["evaluate", "take.csv", "--fps", "30", "--ground-truth", "gt.txt"], "gt.txt: is a FIFO, not a regular file"),
+    ("segment-ground-truth-is-fifo", _both(_take, _fifo("gt.txt")),
+     ["segment", "take.csv", "--fps", "30", "--ground-truth", "gt.txt"], "gt.txt: is a FIFO, not a regular file"),
+    ("bvh-is-dev-null", _symlink("n.bvh", "/dev/null"), ["segment", "n.bvh"],
+     "n.bvh: is a character device, not a regular file"),
+    ("bvh-dangling-symlink", _symlink("gone.bvh", "/nonexistent/x.bvh"), ["segment", "gone.bvh"],
+     "gone.bvh: a symlink to /nonexistent/x.bvh, which does not exist"),
+    ("bvh-symlink-loop", lambda f: os.symlink("loop.bvh", f / "loop.bvh"), ["segment", "loop.bvh"],
+     "loop.bvh: a symlink loop"),
+    # issue 22: tracebacks left
+    ("npy-garbage-header", _npy_bad_header, ["segment", "e.npy", "--fps", "30"],
+     "e.npy: not a readable .npy array (EOF in multi-line string)"),
+    ("npy-truncated-data", lambda f: (np.save(f / "t.npy", np.ones((40, 3))),
+                                      (f / "t.npy").write_bytes((f / "t.npy").read_bytes()[:-8])),
+     ["segment", "t.npy", "--fps", "30"], "t.npy: not a readable .npy array (truncated: 952 of 960 bytes of data)"),
+    ("csv-only-frame-column", _write("f.csv", "frame\n" + "".join(f"{i}\n" for i in range(1, 201))),
+     ["segment", "f.csv", "--fps", "30"], "f.csv: only a frame column: no channel to segment"),
     ("ground-truth-missing-trial", _both(_take, _write("gt.txt", "86 01\nwalk 50 60 70\nend 179 179 179\n")),
      ["evaluate", "take.csv", "--fps", "30", "--ground-truth", "gt.txt", "--trial", "99 99"],
      "gt.txt: no trial '99 99' (have 86 01)"),
@@ -270,23 +308,23 @@ def test_size_limit_is_a_clear_error(tmp_path, monkeypatch, capsys):
                    "0.00953674 MiB limit for text motion files"]
 
 
-def test_unbounded_fifo_input_stops_at_the_limit(tmp_path, monkeypatch, capsys):
-    """A FIFO has no size: the reader stops at the limit instead of growing."""
-    import threading
+def test_a_fifo_is_refused_without_blocking(tmp_path, monkeypatch, capsys):
+    """A FIFO with no writer would block an open for reading for ever: it is refused by type first."""
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(_text, "MAX_TEXT_BYTES", 1 << 16)
     os.mkfifo("endless.csv")
-
-    def feed():
-        try:
-            with open("endless.csv", "w") as fh:
-                while True:
-                    fh.write("1,2,3\n" * 1000)
-        except (BrokenPipeError, OSError):
-            pass
-    threading.Thread(target=feed, daemon=True).start()
+    t0 = time.monotonic()
     assert cli.main(["segment", "endless.csv", "--fps", "30"]) == 2
-    assert capsys.readouterr().err == "error: endless.csv: larger than the 0.0625 MiB limit for text motion files\n"
+    assert capsys.readouterr().err == "error: endless.csv: is a FIFO, not a regular file\n"
+    assert time.monotonic() - t0 < 5
+
+
+def test_a_file_swapped_for_a_fifo_after_the_check_does_not_block(tmp_path, monkeypatch):
+    """The type is checked again on the file opened without blocking (a FIFO put in place after the check)."""
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo("p.csv")
+    monkeypatch.setattr(_text, "check_regular", lambda path: os.stat(path))   # the first check missed it
+    with pytest.raises(bs_errors.MotionFileError, match="p.csv: is a FIFO, not a regular file"):
+        _text.read_lines("p.csv")
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root may write into a read-only folder")
@@ -338,3 +376,135 @@ def test_broken_pipe_is_quiet(tmp_path):
     err = proc.stderr.read()
     assert proc.wait() == 141
     assert err == b""
+
+
+# -- issue 22: faults while writing ----------------------------------------------------------------
+
+def _enospc_on_write(monkeypatch, nth):
+    """The ``nth`` fsync of an output file (1-based) fails with ENOSPC, as on a full disk."""
+    calls = []
+    real = os.fsync
+
+    def fsync(fd):
+        calls.append(fd)
+        if len(calls) == nth:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+    monkeypatch.setattr(output_files.os, "fsync", fsync)
+
+
+@pytest.mark.parametrize("nth, label, name", [(1, "--svg", "r.svg"), (2, "--json", "r.json")])
+def test_full_disk_writes_no_output_at_all(tmp_path, monkeypatch, capsys, folder_state, nth, label, name):
+    """One command's outputs land together or not at all: the SVG is not committed before the JSON failed."""
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    before = folder_state(tmp_path)
+    _enospc_on_write(monkeypatch, nth)
+    assert cli.main(["segment", "take.csv", "--fps", "30", "--quiet", "--json", "r.json", "--svg", "r.svg"]) == 2
+    out, err = capsys.readouterr()
+    assert (out, err) == ("", f"error: {label} {name}: cannot be written (No space left on device)\n")
+    assert folder_state(tmp_path) == before
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 64 KiB tmpfs (root only): a real full disk."""
+    if os.geteuid() != 0:
+        pytest.skip("mounting a tmpfs needs root")
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", str(mnt)], capture_output=True).returncode:
+        pytest.skip("cannot mount a tmpfs here")
+    try:
+        yield mnt
+    finally:
+        subprocess.run(["umount", str(mnt)], capture_output=True)
+
+
+def test_full_tmpfs_leaves_no_svg_behind(tmp_path, small_disk, monkeypatch, capsys):
+    """A real full disk: the SVG fits, the JSON does not; neither is left (nor a temporary file)."""
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    assert cli.main(["segment", "take.csv", "--fps", "30", "--quiet", "--json", "r.json", "--svg", "r.svg"]) == 0
+    svg = os.path.getsize("r.svg")
+    free = (os.statvfs(small_disk).f_bavail * os.statvfs(small_disk).f_frsize)
+    keep = -(-svg // 4096) * 4096                     # room for the SVG's pages, none for the JSON
+    (small_disk / "filler").write_bytes(bytes(free - keep))
+    before = sorted(os.listdir(small_disk))
+    capsys.readouterr()
+    status = cli.main(["segment", "take.csv", "--fps", "30", "--quiet", "--json", f"{small_disk}/r.json",
+                       "--svg", f"{small_disk}/r.svg"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err == f"error: --json {small_disk}/r.json: cannot be written (No space left on device)\n"
+    assert sorted(os.listdir(small_disk)) == before
+
+
+def test_refused_rename_names_the_target_not_the_temporary_file(tmp_path, monkeypatch, capsys, folder_state):
+    monkeypatch.chdir(tmp_path)
+    _take(tmp_path)
+    before = folder_state(tmp_path)
+
+    def refuse(src, dst):
+        raise PermissionError(errno.EPERM, os.strerror(errno.EPERM), src)
+    monkeypatch.setattr(output_files.os, "replace", refuse)
+    assert cli.main(["segment", "take.csv", "--fps", "30", "--quiet", "--json", "r.json"]) == 2
+    assert capsys.readouterr().err == "error: --json r.json: cannot be replaced (Operation not permitted)\n"
+    assert folder_state(tmp_path) == before
+
+
+def test_another_users_file_in_a_sticky_folder_is_refused_before_the_work(tmp_path, monkeypatch):
+    """The rename over another user's file in a sticky folder (/tmp) is refused by the kernel: said
+    before the work, naming the target."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "r.json").write_text("theirs")
+    os.chmod(tmp_path, 0o1777)
+    st = os.stat(tmp_path / "r.json")
+    monkeypatch.setattr(output_files.os, "geteuid", lambda: st.st_uid + 1)
+    monkeypatch.setattr(output_files.os, "access", lambda *a, **k: True)
+    with pytest.raises(output_files.OutputFileError) as exc:
+        output_files.check_output("r.json", label="--json")
+    assert str(exc.value) == f"--json r.json belongs to another user in the sticky folder {tmp_path}: " \
+                             "it cannot be replaced there"
+
+
+def test_json_to_a_closed_stdout_is_one_line(tmp_path):
+    _take(tmp_path)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    r = subprocess.run(["sh", "-c", f'exec "{sys.executable}" -m bs_segment segment take.csv --fps 30 --json - >&-'],
+                       cwd=tmp_path, capture_output=True, text=True, env=env)
+    assert (r.returncode, r.stderr) == (2, "error: --json -: standard output is closed\n")
+
+
+def _numpy_loaded(pid):
+    """Whether numpy's core library is mapped into process ``pid`` (its modules are loading)."""
+    try:
+        return "_multiarray_umath" in Path(f"/proc/{pid}/maps").read_text()
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see the modules load")
+@pytest.mark.parametrize("delay", ["numpy-loading", 0.3, 0.6])
+def test_ctrl_c_while_the_modules_load_is_one_line(tmp_path, delay):
+    """Ctrl-C in the first second (the modules still loading: numpy's library just mapped) is the
+    clean line and 130, no traceback."""
+    import signal
+    import bs_segment as bs
+    from bs_segment.features import pose_features
+    motion, _truth = bs.make_synthetic_take(seed=3, sequence=[0, 1, 2], fps=120.0, clip_seconds=(20.0, 20.0))
+    np.savetxt(tmp_path / "take.csv", pose_features(motion, rotation="euler")[0], delimiter=",", fmt="%.5f")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "bs_segment", "segment", "take.csv", "--fps", "120", "--quiet"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    if delay == "numpy-loading":
+        deadline = time.monotonic() + 30
+        while not _numpy_loaded(proc.pid) and time.monotonic() < deadline and proc.poll() is None:
+            time.sleep(0.001)
+    else:
+        time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=60)
+    if proc.returncode == 0:
+        pytest.skip(f"the run ended before the signal at {delay} s")
+    assert (proc.returncode, err) == (130, "error: interrupted\n")
