@@ -114,6 +114,17 @@ def _seed(text):
     return value
 
 
+def _seconds(text):
+    """argparse type of --dask-timeout: finite seconds from 0.1 to 3600."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number of seconds, got {text!r}") from None
+    if not 0.1 <= value <= 3600:    # also false for nan
+        raise argparse.ArgumentTypeError(f"must be from 0.1 to 3600 seconds, got {text}")
+    return value
+
+
 def _inputs(args):
     """Every file the command reads (never written over), each refused by type before it is
     opened: a FIFO, a device or a folder is an error, not a read that blocks."""
@@ -253,8 +264,9 @@ def cmd_library(args):
         raise _UsageError("--dask needs a scheduler address or 'local'")
     res = run_library(args.sources, args.out, asf=args.asf, fps=args.fps, preset=args.preset,
                       overrides=_overrides(args), jobs=args.jobs,
-                      max_memory=parse_size(args.max_memory) if args.max_memory else None,
-                      dask=args.dask, retry_failed=args.retry_failed, quiet=args.quiet)
+                      max_memory=parse_size(args.max_memory) if args.max_memory is not None else None,
+                      dask=args.dask, dask_timeout=args.dask_timeout, retry_failed=args.retry_failed,
+                      quiet=args.quiet)
     print(f"library {res.out}: {len(res.segmented)} segmented, {len(res.skipped)} skipped, {len(res.failed)} failed "
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}")
     for take, error in res.failed:
@@ -303,6 +315,8 @@ def build_parser():
     lib.add_argument("--dask", metavar="ADDRESS",
                      help="run the takes on a Dask cluster (scheduler address, or 'local' for a LocalCluster "
                           "of --jobs workers); needs dask.distributed")
+    lib.add_argument("--dask-timeout", type=_seconds, default=10.0, metavar="S",
+                     help="seconds the --dask scheduler has to answer, 0.1-3600 (default: %(default)g)")
     lib.add_argument("--retry-failed", action="store_true", help="try takes that failed before again")
     lib.add_argument("--quiet", action="store_true", help="no progress on stderr")
     _add_params(lib)

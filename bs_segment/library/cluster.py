@@ -6,8 +6,7 @@ import logging
 import time
 
 from ..errors import BSSegmentError
-from .memory import estimate_memory
-from .pool import refusal
+from .pool import need_of, refusal
 from .worker import one_line, segment_task
 
 __all__ = ["DaskClient", "run_dask"]
@@ -15,9 +14,10 @@ __all__ = ["DaskClient", "run_dask"]
 
 class DaskClient:
     """A ``dask.distributed`` client (``"local"``: on a LocalCluster of ``jobs`` one-thread
-    workers), opened before anything is written so that a bad address changes nothing."""
+    workers), opened before anything is written so that a bad address changes nothing; a
+    scheduler that does not answer within ``timeout`` seconds is an error."""
 
-    def __init__(self, address, jobs):
+    def __init__(self, address, jobs, timeout=10.0):
         try:
             from dask.distributed import Client, LocalCluster
         except ImportError:
@@ -32,9 +32,10 @@ class DaskClient:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(address, timeout="20s")
-            except (OSError, TimeoutError, ValueError) as exc:
-                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler ({one_line(exc)})") from None
+                self.client = Client(address, timeout=f"{timeout:g}s")
+            except Exception as exc:  # noqa: BLE001 - an address, a protocol or a connector that fails: one line
+                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler within {timeout:g} s "
+                                     f"({one_line(exc)})") from None
 
     def close(self):
         try:
@@ -50,8 +51,10 @@ def run_dask(tasks, on_result, check, dask, budget, params):
 
     todo = []
     for task in tasks:
-        need = estimate_memory(task.path, params, fps=task.fps) if budget is not None else 0
-        if budget is not None and need > budget:
+        need, error = need_of(task, params) if budget is not None else (0, None)
+        if error is not None:
+            on_result(task, "failed", error)
+        elif budget is not None and need > budget:
             on_result(task, "refused", refusal(task, need, budget))
         else:
             todo.append(task)
@@ -68,9 +71,9 @@ def run_dask(tasks, on_result, check, dask, budget, params):
             for fut in batch:
                 check()
                 try:
-                    status, payload = fut.result()
+                    status, payload, sha = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a lost worker: recorded, tried again next run
-                    status, payload = "lost", f"on the cluster: {one_line(exc)}"
-                on_result(futures[fut], status, payload)
+                    status, payload, sha = "lost", f"on the cluster: {one_line(exc)}", None
+                on_result(futures[fut], status, payload, sha)
     finally:
         client.cancel(list(futures))

@@ -8,10 +8,13 @@ import io
 import json
 import os
 
-from ..report import write_text_atomic
+from ..errors import BSSegmentError, MotionFileError
+from ..io._text import read_file
+from ..output_files import write_text
 
 __all__ = ["INDEX_SCHEMA", "INDEX_NAME", "CLIPS_NAME", "CLIP_COLUMNS", "settings_key", "report_name",
-           "entry_from_report", "failed_entry", "plain", "read_index", "clip_rows", "write_index", "previous_outcome"]
+           "entry_from_report", "failed_entry", "plain", "read_index", "entry_problem", "clip_rows", "index_texts",
+           "write_index", "could_keep", "previous_outcome"]
 
 INDEX_SCHEMA = "bs_segment.library/1"
 INDEX_NAME = "index.jsonl"
@@ -64,14 +67,16 @@ def failed_entry(take, library, error, *, kind="failed"):
 
 def _identity(take, library):
     return {"path": take.path, "asf": take.asf, "sha256": library.get("sha256"),
-            "asf_sha256": library.get("asf_sha256"), "preset": library["settings"]["preset"],
+            "asf_sha256": library.get("asf_sha256"), "size": library.get("size"), "preset": library["settings"]["preset"],
             "params": library["settings"]["params"], "fps_given": library["settings"]["fps"],
             "version": library["settings"]["version"], **({"runner": library["settings"]["runner"]}
                                                            if "runner" in library["settings"] else {})}
 
 
-def _matches(entry, library):
-    return (entry.get("sha256") == library["sha256"] and entry.get("asf_sha256") == library["asf_sha256"]
+def _matches(entry, library, *, content=True):
+    """Whether ``entry`` was made from the same settings (and, with ``content``, the same bytes)."""
+    return ((not content or entry.get("sha256") == library["sha256"])
+            and entry.get("asf_sha256") == library["asf_sha256"]
             and entry.get("preset") == library["settings"]["preset"]
             and entry.get("params") == library["settings"]["params"]
             and entry.get("fps_given") == library["settings"]["fps"]
@@ -79,20 +84,74 @@ def _matches(entry, library):
             and entry.get("runner") == library["settings"].get("runner"))
 
 
-def read_index(path):
-    """The index lines of ``path`` by take (a missing file is empty; unreadable lines are dropped)."""
+STATUSES = ("ok", "failed", "refused", "lost")
+
+
+def _is_num(v, *, none=False):
+    return (v is None and none) or (isinstance(v, (int, float)) and not isinstance(v, bool))
+
+
+def _is_int(v):
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def entry_problem(e):
+    """Why ``e`` is not an index line as the library writes it (None when it is one)."""
+    if not isinstance(e, dict) or e.get("schema") != INDEX_SCHEMA:
+        return f"not a {INDEX_SCHEMA} line"
+    if not isinstance(e.get("take"), str) or not e["take"]:
+        return "no take"
+    if e.get("status") not in STATUSES:
+        return f"status {e.get('status')!r}"
+    for key in ("sha256", "asf_sha256"):
+        if not (e.get(key) is None or isinstance(e.get(key), str)):
+            return f"{key} {e.get(key)!r}"
+    if not isinstance(e.get("clips"), list) or not isinstance(e.get("cuts"), list):
+        return "clips or cuts not a list"
+    if e["status"] != "ok":
+        return None if isinstance(e.get("error"), str) and not e["clips"] else "a failed take with no error"
+    if e.get("report") != report_name(e["take"]):
+        return f"report {e.get('report')!r}"
+    if not (_is_num(e.get("fps")) and e["fps"] > 0 and _is_int(e.get("frames"))):
+        return "fps or frames"
+    if not all(_is_int(c) for c in e["cuts"]):
+        return "cuts"
+    for c in e["clips"]:
+        if not (isinstance(c, dict) and all(_is_int(c.get(k)) for k in ("clip", "start", "end", "behavior"))
+                and _is_num(c.get("seconds")) and (c.get("word") is None or isinstance(c.get("word"), str))
+                and _is_num(c.get("cycle_frames"), none=True) and _is_num(c.get("cycle_seconds"), none=True)):
+            return f"clip {c!r:.40}"
+    return None
+
+
+def read_index(path, problems=None):
+    """The index lines of ``path`` by take (a missing file is empty).
+
+    A line that does not read as the library wrote it (torn, not UTF-8, not JSON, a field
+    missing or of the wrong type: :func:`entry_problem`) is dropped, so its take is done
+    again; ``problems``, a list, gets ``(line number, why)`` for each.
+    """
     out = {}
+    problems = [] if problems is None else problems
     try:
-        with open(path, encoding="utf-8") as fh:
-            for line in fh:
-                try:
-                    e = json.loads(line)
-                except ValueError:
-                    continue
-                if isinstance(e, dict) and e.get("schema") == INDEX_SCHEMA and isinstance(e.get("take"), str):
-                    out[e["take"]] = e
-    except FileNotFoundError:
-        pass
+        data = read_file(os.fspath(path), lambda fh: fh.read())
+    except MotionFileError as exc:
+        if exc.reason == "no such file":
+            return out
+        raise
+    for n, raw in enumerate(data.splitlines(), start=1):
+        if not raw.strip():
+            continue
+        try:
+            e = json.loads(raw.decode("utf-8"))
+        except ValueError:      # UnicodeDecodeError and JSONDecodeError are ValueErrors
+            problems.append((n, "not JSON"))
+            continue
+        why = entry_problem(e)
+        if why:
+            problems.append((n, why))
+        else:
+            out[e["take"]] = e
     return out
 
 
@@ -108,16 +167,32 @@ def clip_rows(entries):
     return rows
 
 
-def write_index(out, entries):
+def index_texts(entries):
+    """The index's and the clip table's text for ``entries`` (by take)."""
     ordered = [entries[k] for k in sorted(entries)]
-    write_text_atomic("".join(json.dumps(e, sort_keys=True) + "\n" for e in ordered), os.path.join(out, INDEX_NAME))
+    index = "".join(json.dumps(e, sort_keys=True) + "\n" for e in ordered)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CLIP_COLUMNS, lineterminator="\n")
     w.writeheader()
     for row in clip_rows(ordered):
         w.writerow({k: ("" if v is None else v) for k, v in row.items()})
-    write_text_atomic(buf.getvalue(), os.path.join(out, CLIPS_NAME))
+    return index, buf.getvalue()
 
+
+def write_index(out, entries, *, inputs=()):
+    """Write ``index.jsonl`` and ``clips.csv`` into ``out`` by the output rule (no link, no input)."""
+    index, table = index_texts(entries)
+    write_text(os.path.join(out, INDEX_NAME), index, inputs=inputs, label="index", within=out)
+    write_text(os.path.join(out, CLIPS_NAME), table, inputs=inputs, label="clip table", within=out)
+
+
+def could_keep(entry, take, library, out, outputs=None):
+    """Whether an earlier outcome of ``take`` might be kept, judged without reading the take: its
+    line was made with these settings (and its size, when recorded, is the file's), or the index
+    lost it and its report is there. Only then is the take hashed before it is run."""
+    if entry is not None and _matches(entry, library, content=False):
+        return entry.get("size") in (None, library.get("size"))
+    return entry is None and os.path.isfile(os.path.join(out, report_name(take.rel)))
 
 
 def previous_outcome(entry, take, library, out, retry_failed, outputs=None):
@@ -132,14 +207,14 @@ def previous_outcome(entry, take, library, out, retry_failed, outputs=None):
         return None
     # The index may have lost a finished take (a killed run): its report still says.
     path = os.path.join(out, report_name(take.rel))
-    if have and os.path.isfile(path):
+    if entry is None and have and os.path.isfile(path):
         try:
-            with open(path, encoding="utf-8") as fh:
-                rep = json.load(fh)
+            rep = json.loads(read_file(path, lambda fh: fh.read()).decode("utf-8"))
             lib = rep.get("library") or {}
             if (lib.get("sha256"), lib.get("asf_sha256"), lib.get("settings")) == (
                     library["sha256"], library["asf_sha256"], library["settings"]):
-                return dict(entry_from_report(rep, take, library), **({"outputs": made} if made else {}))
-        except (OSError, ValueError, KeyError, TypeError):
+                e = dict(entry_from_report(rep, take, library), **({"outputs": made} if made else {}))
+                return None if entry_problem(e) else e
+        except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError, ZeroDivisionError):
             return None
     return None

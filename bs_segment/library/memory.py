@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import math
 import os
 
 import numpy as np
 
 from ..errors import BSSegmentError
+from ..io._text import check_regular, open_regular
 
 __all__ = ["parse_size", "available_memory", "estimate_memory"]
 
@@ -14,18 +16,25 @@ _UNITS = {"": 1 << 20, "b": 1, "k": 1 << 10, "kb": 1 << 10, "m": 1 << 20, "mb": 
           "gb": 1 << 30, "t": 1 << 40, "tb": 1 << 40}
 
 
+#: The largest --max-memory taken, in bytes (1024 TiB: more than any one machine has).
+MAX_SIZE = 1 << 50
+
+
 def parse_size(text):
-    """Bytes of a size like ``4G``, ``512M``, ``1.5GB`` (a plain number is MiB)."""
+    """Bytes of a size like ``4G``, ``512M``, ``1.5GB`` (a plain number is MiB), finite, above
+    zero and at most :data:`MAX_SIZE`."""
     s = str(text).strip().lower().replace("ib", "b")
     num = s.rstrip("kmgtb")
     unit = s[len(num):]
     try:
-        value = float(num)
+        value = float(num) if num.strip() else -1.0
     except ValueError:
         value = -1.0
-    if unit not in _UNITS or not value > 0 or value != value:
+    if unit not in _UNITS or not (value > 0 and math.isfinite(value)):
         raise BSSegmentError(f"--max-memory {text!r}: give a size like 4G or 512M")
-    return int(value * _UNITS[unit])
+    if value * _UNITS[unit] > MAX_SIZE:
+        raise BSSegmentError(f"--max-memory {text!r}: more than {MAX_SIZE >> 40}T; give a size like 4G or 512M")
+    return max(1, int(value * _UNITS[unit]))
 
 
 def available_memory():
@@ -44,12 +53,13 @@ def available_memory():
 
 
 def _frames_and_channels(path):
-    """(frames, channels) of a take from its header or its first 64 KiB and its size."""
+    """(frames, channels) of a take from its header or its first 64 KiB and its size (a
+    MotionFileError when the file is no longer a readable regular file)."""
     ext = os.path.splitext(path)[1].lower()
-    size = os.path.getsize(path)
+    size = check_regular(path).st_size
     if ext == ".npy":
         try:
-            with open(path, "rb") as fh:
+            with open_regular(path) as fh:
                 fmt = np.lib.format
                 version = fmt.read_magic(fh)
                 read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
@@ -59,7 +69,7 @@ def _frames_and_channels(path):
         except (ValueError, OSError):
             pass
         return max(1, size // 8), 1
-    with open(path, "rb") as fh:
+    with open_regular(path) as fh:
         head = fh.read(1 << 16)
     lines = head.splitlines()
     if ext == ".bvh":

@@ -6,10 +6,11 @@ import os
 import signal
 from collections import deque
 
+from ..errors import BSSegmentError, MotionFileError
 from .memory import estimate_memory
-from .worker import segment_task
+from .worker import one_line, segment_task
 
-__all__ = ["run_pool", "refusal"]
+__all__ = ["run_pool", "refusal", "need_of"]
 
 
 def _mb(n):
@@ -25,9 +26,27 @@ def _child(conn, task):
     try:
         signal.signal(signal.SIGINT, signal.SIG_IGN)    # the parent decides what Ctrl-C stops
         signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        conn.send(segment_task(task))
+        outcome = segment_task(task)
+        try:
+            conn.send(outcome)
+        except OSError:         # the parent is gone (killed): nobody to tell, end quietly
+            pass
     finally:
-        conn.close()
+        try:
+            conn.close()
+        except OSError:
+            pass
+
+
+def need_of(task, params):
+    """``(bytes, None)``: the take's estimated need, or ``(None, error)`` when its file cannot be
+    looked at any more (removed or replaced during the run): that take then fails alone."""
+    try:
+        return estimate_memory(task.path, params, fps=task.fps), None
+    except BSSegmentError as exc:
+        return None, one_line(exc)
+    except OSError as exc:
+        return None, one_line(MotionFileError(task.path, f"cannot read: {exc.strerror or exc}"))
 
 
 #: Thread-count variables of the BLAS libraries numpy may use.
@@ -69,8 +88,10 @@ def run_pool(tasks, on_result, check, jobs, budget, params):
     ctx = _context()
     queue = deque()
     for task in tasks:
-        need = estimate_memory(task.path, params, fps=task.fps)
-        if budget is not None and need > budget:
+        need, error = need_of(task, params)
+        if error is not None:
+            on_result(task, "failed", error)
+        elif budget is not None and need > budget:
             on_result(task, "refused", refusal(task, need, budget))
         else:
             queue.append((task, need))
@@ -94,16 +115,16 @@ def run_pool(tasks, on_result, check, jobs, budget, params):
                 proc, task, _ = running[reader]
                 if reader in ready or proc.sentinel in ready:
                     try:
-                        status, payload = reader.recv()
+                        status, payload, sha = reader.recv()
                     except (EOFError, OSError):
                         proc.join()
                         code = proc.exitcode
                         why = f"killed by signal {-code}" if code is not None and code < 0 else f"exit code {code}"
-                        status, payload = "lost", f"the worker process died ({why}; out of memory?)"
+                        status, payload, sha = "lost", f"the worker process died ({why}; out of memory?)", None
                     reader.close()
                     proc.join()
                     del running[reader]
-                    on_result(task, status, payload)
+                    on_result(task, status, payload, sha)
     finally:
         for reader, (proc, _, _) in running.items():
             proc.terminate()

@@ -2,24 +2,26 @@
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
 from dataclasses import dataclass, field
 
 from ..errors import BSSegmentError
-from ..report import write_text_atomic
+from ..io._text import check_regular
+from ..output_files import Inputs, write_text
+from ..report import json_text
 from .cluster import DaskClient, run_dask
-from .index import (INDEX_NAME, entry_from_report, failed_entry, previous_outcome, read_index, report_name,
-                    plain, settings_key, write_index)
+from .folder import check_out_folder, make_folders
+from .index import (INDEX_NAME, could_keep, entry_from_report, failed_entry, plain, previous_outcome, read_index,
+                    report_name, settings_key, write_index)
 from .lock import lock as _lock, unlock as _unlock
 from .memory import available_memory
 from .pool import run_pool
 from .progress import Progress
 from .stop import Interrupted, StopSignals
 from .takes import TAKE_SUFFIXES, file_sha256, find_takes
-from .worker import Task
+from .worker import Task, one_line
 
 __all__ = ["LibraryResult", "run_library"]
 
@@ -44,8 +46,8 @@ class LibraryResult:
 
 
 def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides=None, jobs=None,
-                max_memory=None, dask=None, retry_failed=False, progress=None, quiet=False, runner=None,
-                suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None):
+                max_memory=None, dask=None, dask_timeout=10.0, retry_failed=False, progress=None, quiet=False,
+                runner=None, suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None):
     """Segment every take under ``sources`` into ``out`` (see the module docstring).
 
     Parameters
@@ -64,6 +66,8 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
         Bytes the running takes may use together (default: 80 % of the free memory).
     dask : str, optional
         ``"local"`` (a LocalCluster of ``jobs`` workers) or a scheduler address.
+    dask_timeout : float
+        Seconds a scheduler has to answer (0.1-3600) before the run is refused.
     retry_failed : bool
         Try takes that failed the same way before again.
     progress : file-like, optional
@@ -101,8 +105,11 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     if int(jobs) != jobs or jobs < 1:
         raise BSSegmentError(f"--jobs must be a whole number >= 1, got {jobs}")
     jobs = int(jobs)
-    if asf is not None and not os.path.isfile(asf):
-        raise BSSegmentError(f"--asf {asf}: no such file")
+    if asf is not None:
+        try:
+            check_regular(asf)
+        except BSSegmentError as exc:
+            raise BSSegmentError(f"--asf {exc}") from None
     out = os.path.abspath(os.fspath(out))
     if os.path.exists(out) and not os.path.isdir(out):
         raise BSSegmentError(f"--out {out}: not a folder")
@@ -110,11 +117,14 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     for t in takes:
         if os.path.realpath(t.path).startswith(os.path.realpath(out) + os.sep):
             raise BSSegmentError(f"--out {out} holds the source {t.path}: choose an output folder outside the sources")
+    check_out_folder(out)
     explicit_budget = max_memory is not None
     if max_memory is None:
         free = available_memory()
         max_memory = int(0.8 * free) if free else None
-    cluster = DaskClient(dask, jobs) if dask and runner is None else None
+    if not (isinstance(dask_timeout, (int, float)) and 0.1 <= dask_timeout <= 3600):
+        raise BSSegmentError(f"--dask-timeout must be from 0.1 to 3600 seconds, got {dask_timeout}")
+    cluster = DaskClient(dask, jobs, timeout=float(dask_timeout)) if dask and runner is None else None
     try:
         return _run(takes, out, cluster, fps=fps, preset=preset, overrides=overrides, params=params,
                     jobs=jobs, max_memory=max_memory, explicit_budget=explicit_budget, retry_failed=retry_failed,
@@ -131,16 +141,35 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
     lock = _lock(out)
     stream = progress or sys.stderr
     result = LibraryResult(out=out)
-    previous = read_index(os.path.join(out, INDEX_NAME))
+    problems = []
+    try:
+        previous = read_index(os.path.join(out, INDEX_NAME), problems)
+    except BSSegmentError:
+        _unlock(lock)
+        raise
+    if problems:
+        shown = ", ".join(f"line {n}: {why}" for n, why in problems[:3]) + (", ..." if len(problems) > 3 else "")
+        stream.write(f"warning: {os.path.join(out, INDEX_NAME)}: {len(problems)} line"
+                     f"{'s' if len(problems) != 1 else ''} not as the library wrote {'them' if len(problems) != 1 else 'it'} "
+                     f"({shown}): dropped, {'their takes are' if len(problems) != 1 else 'its take is'} read from "
+                     f"{'their reports' if len(problems) != 1 else 'its report'} or done again\n")
+        stream.flush()
     entries = dict(previous)
     settings = settings_key(preset, params, fps, settings_extra)
     meter = Progress(len(takes), stream, quiet)
     last_flush = [time.perf_counter()]
+    inputs = Inputs([t.path for t in takes] + sorted({t.asf for t in takes if t.asf}))
+    asf_hashes = {}
 
     def flush(force=False):
         if force or time.perf_counter() - last_flush[0] >= FLUSH_SECONDS:
-            write_index(out, entries)
+            write_index(out, entries, inputs=inputs)
             last_flush[0] = time.perf_counter()
+
+    def fail(take, library, error, kind="failed"):
+        entries[take.rel] = failed_entry(take, library, error, kind=kind)
+        result.failed.append((take.rel, error))
+        meter.add("failed", take.rel, error)
 
     stop = StopSignals()
     try:
@@ -148,10 +177,20 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
             tasks = []
             for take in takes:
                 stop.check()
-                library = {"sha256": file_sha256(take.path),
-                           "asf_sha256": file_sha256(take.asf) if take.asf and os.path.isfile(take.asf) else None,
-                           "settings": settings}
-                done = previous_outcome(previous.get(take.rel), take, library, out, retry_failed, outputs)
+                library = {"sha256": None, "asf_sha256": None, "size": None, "settings": settings}
+                entry = previous.get(take.rel)
+                try:
+                    library["size"] = check_regular(take.path).st_size
+                    if take.asf:
+                        if take.asf not in asf_hashes:
+                            asf_hashes[take.asf] = file_sha256(take.asf)
+                        library["asf_sha256"] = asf_hashes[take.asf]
+                    if could_keep(entry, take, library, out, outputs):
+                        library["sha256"] = file_sha256(take.path)
+                except BSSegmentError as exc:
+                    fail(take, library, one_line(exc))
+                    continue
+                done = previous_outcome(entry, take, library, out, retry_failed, outputs)
                 if done is not None:
                     entries[take.rel] = done
                     result.skipped.append(take.rel)
@@ -165,21 +204,28 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
             flush(force=True)
             by_rel = {task.rel: take for take, task in tasks}
 
-            def on_result(task, status, payload):
+            def on_result(task, status, payload, sha256=None):
                 take = by_rel[task.rel]
+                library = dict(task.library)
                 if status == "ok":
+                    library["sha256"] = (sha256 or (payload.get("library") or {}).get("sha256")
+                                         or library["sha256"] or _sha_or_none(take.path))
+                    payload["library"] = dict(payload.get("library") or {}, **library)
                     path = os.path.join(out, report_name(take.rel))
-                    os.makedirs(os.path.dirname(path), exist_ok=True)
-                    write_text_atomic(json.dumps(payload, indent=2) + "\n", path)
-                    entries[take.rel] = entry_from_report(payload, take, task.library)
-                    if outputs:
-                        entries[take.rel]["outputs"] = outputs(take.rel)
-                    result.segmented.append(take.rel)
-                    meter.add("ok", take.rel)
+                    try:
+                        make_folders(path, out)
+                        write_text(path, json_text(payload), inputs=inputs, label="report", within=out)
+                    except BSSegmentError as exc:
+                        fail(take, library, one_line(exc))
+                    else:
+                        entries[take.rel] = entry_from_report(payload, take, library)
+                        if outputs:
+                            entries[take.rel]["outputs"] = outputs(take.rel)
+                        result.segmented.append(take.rel)
+                        meter.add("ok", take.rel)
                 else:
-                    entries[take.rel] = failed_entry(take, task.library, payload, kind=status)
-                    result.failed.append((take.rel, payload))
-                    meter.add("failed", take.rel, payload)
+                    library["sha256"] = sha256 or library["sha256"]
+                    fail(take, library, payload, kind=status)
                 flush()
 
             pending = [task for _, task in tasks]
@@ -200,6 +246,14 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
     result.failed.sort()
     result.seconds = time.perf_counter() - t_start
     return result
+
+
+def _sha_or_none(path):
+    """The take's hash when the runner did not say it (the Blender runner reads with its importer)."""
+    try:
+        return file_sha256(path)
+    except BSSegmentError:
+        return None
 
 
 def _cores():

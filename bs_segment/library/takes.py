@@ -7,6 +7,7 @@ import os
 from dataclasses import dataclass
 
 from ..errors import BSSegmentError
+from ..io._text import read_file
 
 __all__ = ["TAKE_SUFFIXES", "Take", "find_takes", "file_sha256"]
 
@@ -80,9 +81,10 @@ def _sibling_asf(amc_path):
 
 
 def file_sha256(path, chunk=1 << 20):
-    """Hex SHA-256 of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
+    """Hex SHA-256 of a file's bytes (a MotionFileError for what is not a readable regular file)."""
+    def digest(fh):
+        h = hashlib.sha256()
         for block in iter(lambda: fh.read(chunk), b""):
             h.update(block)
-    return h.hexdigest()
+        return h.hexdigest()
+    return read_file(path, digest)

@@ -24,26 +24,35 @@ class Task:
 
 
 def segment_task(task):
-    """Read and segment one take: ``("ok", report)`` or ``("failed", one-line error)``.
+    """Read and segment one take: ``(status, payload, sha256)``: ``("ok", report, ...)`` or
+    ``("failed", one-line error, ...)``.
 
-    Never raises for a bad take (a worker must not die of one); the report's frame
-    numbers are the source's and its ``source`` is the take's library path.
+    The take's SHA-256 is of the bytes its reader parsed (one read of the file: it is hashed
+    as it is read); None when the file could not be read to its end, then the parent's hash
+    (``task.library["sha256"]``) or none. Never raises for a bad take (a worker must not die
+    of one); the report's frame numbers are the source's and its ``source`` is the take's
+    library path.
     """
-    from ..io import read_motion
+    from ..io import hash_reads, read_motion
     from ..pipeline import segment
     from ..report import to_report
 
+    sha = task.library.get("sha256")
     try:
         t0 = time.perf_counter()
-        motion = read_motion(task.path, asf=task.asf, fps=task.fps)
+        with hash_reads(task.path) as read:
+            try:
+                motion = read_motion(task.path, asf=task.asf, fps=task.fps)
+            finally:
+                sha = read.hexdigest() or sha
         t_read = time.perf_counter() - t0
         result = segment(motion, preset=task.preset, **task.overrides)
         return "ok", to_report(result, motion, source=task.rel, timing={"read": t_read},
-                               extra={"library": dict(task.library)})
+                               extra={"library": dict(task.library, sha256=sha)}), sha
     except MemoryError:
-        return "failed", "out of memory"
+        return "failed", "out of memory", sha
     except Exception as exc:  # noqa: BLE001 - any failure of one take is recorded, the run goes on
-        return "failed", one_line(exc)
+        return "failed", one_line(exc), sha
 
 
 def one_line(exc):

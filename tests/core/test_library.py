@@ -257,9 +257,12 @@ def test_dask_local_cluster_equals_the_process_pool(library, tmp_path):
 
 
 def test_read_index_drops_a_torn_line(tmp_path):
-    e = {"schema": INDEX_SCHEMA, "take": "a.bvh", "status": "ok"}
+    e = {"schema": INDEX_SCHEMA, "take": "a.bvh", "status": "failed", "error": "a.bvh: no such file", "report": None,
+         "sha256": None, "asf_sha256": None, "cuts": [], "clips": []}
     (tmp_path / "index.jsonl").write_text(json.dumps(e) + "\n" + '{"schema": "bs_seg')
-    assert read_index(tmp_path / "index.jsonl") == {"a.bvh": e}
+    problems = []
+    assert read_index(tmp_path / "index.jsonl", problems) == {"a.bvh": e}
+    assert problems == [(2, "not JSON")]
 
 
 def test_reports_mirror_the_tree_below_the_source_folder(library, tmp_path):
