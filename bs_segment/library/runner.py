@@ -224,7 +224,8 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
                         result.segmented.append(take.rel)
                         meter.add("ok", take.rel)
                 else:
-                    library["sha256"] = sha256 or library["sha256"]
+                    library["sha256"] = sha256 or library["sha256"] or (
+                        _sha_or_none(take.path) if status == "failed" else None)
                     fail(take, library, payload, kind=status)
                 flush()
 
