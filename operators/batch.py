@@ -122,8 +122,8 @@ def _check_outputs(args, blend_path):
     saved = None
     if args.save_as:
         saved = args.save_as
-        save_inputs = [f for f in inputs if not (blend_path and output_files._same(f, blend_path))]
-        output_files.check_output(args.save_as, inputs=save_inputs, label="--save-as")
+        # the open file (also through a link) is an input: --save writes it, --save-as never does
+        output_files.check_output(args.save_as, inputs=inputs, label="--save-as")
     elif args.save and blend_path:
         saved = blend_path
         output_files.check_output(blend_path, label="--save")

@@ -14,8 +14,11 @@ this process, one take after another.
 
 import os
 
+from ..bs_segment import output_files
 from ..bs_segment.errors import BSSegmentError
 from ..bs_segment.library import run_library
+from ..bs_segment.library.folder import make_folders
+from ..bs_segment.library.worker import one_line
 
 __all__ = ["BLEND_SUFFIXES", "add_arguments", "run", "blend_name"]
 
@@ -76,10 +79,12 @@ def _bvh_importer(bpy):
         return False
 
 
-def _save_copy(bpy, path):
-    """Save the open file as ``path`` through a temporary file beside it and a rename."""
+def _save_copy(bpy, path, out_dir, inputs):
+    """Save the open file as ``path`` through a temporary file beside it and a rename, by the
+    output rule inside ``out_dir`` (no link on the way, never over an input)."""
+    make_folders(path, out_dir)
+    output_files.check_output(path, inputs=inputs, label=".blend", within=out_dir)
     folder = os.path.dirname(path)
-    os.makedirs(folder, exist_ok=True)
     tmp = os.path.join(folder, f".bs_segment-{os.getpid()}-{os.path.basename(path)}")
     try:
         bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
@@ -89,7 +94,7 @@ def _save_copy(bpy, path):
             os.unlink(tmp)
 
 
-def _segment_take(bpy, task, args, out_dir, params):
+def _segment_take(bpy, task, args, out_dir, params, inputs=()):
     """``("ok", report)`` or ``("failed", one line)`` for one take, in this Blender process."""
     from .output import _py
     from .pipeline import SegmentFailed, segment_object
@@ -103,12 +108,14 @@ def _segment_take(bpy, task, args, out_dir, params):
         report["source"] = task.rel
         report["library"] = dict(task.library)
         if not args.no_blend:
-            _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)))
+            _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)), out_dir, inputs)
         return "ok", report
     except (SegmentFailed, BSSegmentError) as exc:
         return "failed", " ".join(str(exc).split())
     except RuntimeError as exc:   # an operator's error (Blender's importers report through it)
         return "failed", f"{task.path}: {' '.join(str(exc).split())}"
+    except Exception as exc:  # noqa: BLE001 - any failure of one take is recorded, the run goes on
+        return "failed", one_line(exc)
     finally:
         bpy.ops.wm.read_homefile(use_empty=True)
 
@@ -129,9 +136,10 @@ def run(args, out, err, params):
     core_params = {"preset": preset, **params}
 
     def runner(tasks, on_result, check):
+        inputs = output_files.Inputs([t.path for t in tasks] + sorted({t.asf for t in tasks if t.asf}))
         for task in tasks:
             check()
-            status, payload = _segment_take(bpy, task, args, out_dir, core_params)
+            status, payload = _segment_take(bpy, task, args, out_dir, core_params, inputs)
             on_result(task, status, payload)
 
     settings = {"via": "blender", "blend": not args.no_blend, "import_step": args.import_step,

@@ -376,6 +376,13 @@ BATCH = [
     ("alpha-inf", ["--alpha", "inf", "--json", "r.json"], None, "Rig: alpha must be a finite number, got inf"),
     ("theta-nan", ["--theta", "nan", "--json", "r.json"], None, "Rig: theta must be a finite number, got nan"),
     ("dry-run-and-save", ["--dry-run", "--save"], None, "--save and --dry-run exclude each other"),
+    # issue 22: --save-as never writes the open file (--save does)
+    ("save-as-is-the-blend", ["--json", "r.json", "--save-as", "scene.blend"], None,
+     "--save-as scene.blend is the input file scene.blend: refusing to write over it"),
+    ("save-as-links-to-the-blend", ["--save-as", "link.blend"], lambda f: os.symlink("scene.blend", f / "link.blend"),
+     "--save-as link.blend is the input file scene.blend: refusing to write over it"),
+    ("save-as-hard-link-to-the-blend", ["--save-as", "hard.blend"], lambda f: os.link(f / "scene.blend", f / "hard.blend"),
+     "--save-as hard.blend is the input file scene.blend: refusing to write over it"),
 ]
 
 
@@ -407,3 +414,48 @@ def test_batch_writes_the_report_only_once_the_blend_is_saved(ext, blend_folder,
     assert status == 2
     assert err.getvalue() == "bs_segment: error: cannot save the .blend file: Error: cannot open file for writing\n"
     assert folder_state(blend_folder) == before
+
+
+def test_batch_on_a_full_disk_is_one_line_and_writes_nothing(ext, blend_folder, monkeypatch, folder_state):
+    """ENOSPC while the report is written (before the save): exit 2, one line, no traceback, nothing written."""
+    import errno
+    monkeypatch.chdir(blend_folder)
+    before = folder_state(blend_folder)
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+    monkeypatch.setattr(os, "fsync", full)
+    err = io.StringIO()
+    status = ext.operators.batch.run_batch(["scene.blend", "--json", "r.json", "--save", "-q"], out=io.StringIO(), err=err)
+    monkeypatch.undo()
+    assert status == 2
+    assert err.getvalue() == "bs_segment: error: --json r.json: cannot be written (No space left on device)\n"
+    assert folder_state(blend_folder) == before
+
+
+def test_library_never_saves_a_blend_through_a_link_onto_a_take(bpy, tmp_path, folder_state):
+    """``--library``: a .blend path in --out that links onto a take is that take's failed line, the
+    take is unchanged and the run goes on (the batch command, pip bpy, in a subprocess)."""
+    import subprocess
+    import sys
+    from bs_segment.library import INDEX_SCHEMA
+    from conftest import REPO
+    from bs_segment.synthetic import write_synthetic_library
+    src = tmp_path / "src"
+    write_synthetic_library(src, n_takes=2, seconds=12.0, seed=4)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "index.jsonl").write_text(json.dumps({"schema": INDEX_SCHEMA, "take": "old.amc", "status": "failed",
+                                                 "error": "old", "report": None, "cuts": [], "clips": []}) + "\n")
+    os.symlink(src / "90_01.amc", out / "90_01.blend")
+    before = folder_state(src)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
+                        "--out", str(out), "-q"], capture_output=True, text=True, env=env, cwd=str(tmp_path), timeout=600)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    index = {e["take"]: e for e in map(json.loads, (out / "index.jsonl").read_text().splitlines())}
+    assert index["90_01.amc"]["error"] == (f".blend {out}/90_01.blend is reached through a symlink (to {src}/90_01.amc): "
+                                           f"refusing to write through a link in {out}")
+    assert index["90_02.amc"]["status"] == "ok" and (out / "90_02.blend").is_file()
+    assert folder_state(src) == before and os.path.islink(out / "90_01.blend")
