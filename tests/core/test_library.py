@@ -271,3 +271,44 @@ def test_reports_mirror_the_tree_below_the_source_folder(library, tmp_path):
     assert root == str(src / "sub") and [t.rel for t in found] == ["90_01.amc", "90_02.amc", "90_99.amc"]
     root, found = find_takes([src / "sub" / "90_01.amc", src / "90_01.amc"])
     assert root == str(src) and [t.rel for t in found] == ["90_01.amc", "sub/90_01.amc"]
+
+
+def test_each_take_is_read_once_and_hashed_from_that_read(library, tmp_path, monkeypatch):
+    """A new take is opened once, by its reader, which hashes what it parses; a skipped take once, to hash it."""
+    import hashlib
+
+    from bs_segment.io import _text
+    from bs_segment.library import run_library, segment_task
+
+    src, takes = library
+    opened = []
+    real = _text.open_regular
+    monkeypatch.setattr(_text, "open_regular", lambda path: (opened.append(os.fspath(path)), real(path))[1])
+
+    def in_process(tasks, on_result, check):
+        for task in tasks:
+            on_result(task, *segment_task(task))
+    files = [str(src / "90_01.amc"), str(src / "90_02.amc")]
+    out = tmp_path / "out"
+    res = run_library(files, out, runner=in_process, quiet=True)
+    assert res.exit_status == 0
+    assert [opened.count(f) for f in files] == [1, 1]
+    for f, e in zip(files, index_lines(out)):
+        assert e["sha256"] == hashlib.sha256(Path(f).read_bytes()).hexdigest()
+    opened.clear()
+    res = run_library(files, out, runner=in_process, quiet=True)
+    assert len(res.skipped) == 2 and [opened.count(f) for f in files] == [1, 1]
+
+
+def test_hash_reads_is_the_whole_files_hash_when_the_reader_stops_early(tmp_path):
+    import hashlib
+
+    from bs_segment.io import _text, hash_reads
+    p = tmp_path / "a.bin"
+    p.write_bytes(bytes(range(256)) * 5000)
+    with hash_reads(str(p)) as h:
+        assert _text.read_file(str(p), lambda fh: fh.read(10)) == bytes(range(10))
+    assert h.hexdigest() == hashlib.sha256(p.read_bytes()).hexdigest()
+    with hash_reads(str(p)) as h:
+        pass
+    assert h.hexdigest() is None                    # never read: no hash claimed
