@@ -16,12 +16,20 @@ Rules:
   core version match its index line (or, when the index lost it, its report) is skipped;
   so is a take that failed the same way before, unless ``retry_failed``. A take refused
   for memory is always tried again.
-- **Never half-written**: reports, the index and the table are written through a
-  temporary file beside them and a rename (:func:`bs_segment.report.write_text_atomic`);
+- **The output folder is the library's own** (:mod:`.folder`): empty, or holding what an
+  earlier run wrote; anything else is refused before any work.
+- **Never half-written, never through a link**: reports, the index and the table are
+  written by the output rule (:mod:`bs_segment.output_files`, ``within`` the output
+  folder: a temporary file beside them and a rename, no link on the way, never over a take);
   the index and table are rewritten from memory every few seconds and at the end, so an
-  interrupted run (Ctrl-C, SIGTERM) leaves every finished report and a valid index.
-- **Bad takes do not stop the run**: the error is recorded and the run goes on; the
-  result says how many failed.
+  interrupted run (Ctrl-C, SIGTERM) leaves every finished report and a valid index. An
+  index line that does not read as the library wrote it is dropped with a warning.
+- **Bad takes do not stop the run**: whatever the cause (a bad file, a missing one, a link,
+  a FIFO, a report that cannot be written), the error is that take's line and the run goes
+  on; the result says how many failed.
+- **One read per take**: the worker hashes the bytes its reader parses
+  (:func:`bs_segment.io.hash_reads`); the runner hashes a take only when an earlier outcome
+  could be kept.
 - **Workers**: one forked process per take (``jobs`` at a time, started only while their
   estimated memory fits ``max_memory``; a take that alone exceeds it is refused), or a
   Dask cluster (``dask.distributed``, imported only then). Workers only read and segment;
@@ -29,8 +37,8 @@ Rules:
   output folder.
 
 Modules: :mod:`.takes` (finding takes), :mod:`.memory` (sizes and estimates), :mod:`.worker`
-(one take's work), :mod:`.index` (index, clip table, resume), :mod:`.progress`, :mod:`.stop`
-(Ctrl-C), :mod:`.lock`, :mod:`.pool` (the process pool), :mod:`.cluster` (Dask) and
+(one take's work), :mod:`.index` (index, clip table, resume), :mod:`.folder` (the output folder's rule),
+:mod:`.progress`, :mod:`.stop` (Ctrl-C), :mod:`.lock`, :mod:`.pool` (the process pool), :mod:`.cluster` (Dask) and
 :mod:`.runner` (:func:`run_library`).
 """
 
