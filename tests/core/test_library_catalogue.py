@@ -331,3 +331,16 @@ def test_a_cluster_that_cannot_be_reached_is_one_line_within_the_timeout(case, c
                    "(RuntimeError: ucx is not installed: cannot make a connector)\n")
     assert fake_dask.seen == [("ucx://1.2.3.4:1", f"{shown}s")]
     assert folder_state(case) == before
+
+
+def test_no_scheduler_at_the_address_is_one_line_within_the_timeout(case, capsys, folder_state):
+    """A real dask.distributed client and no scheduler: refused within --dask-timeout, nothing written."""
+    pytest.importorskip("dask.distributed")
+    before = folder_state(case)
+    t0 = time.monotonic()
+    status, out, err = _library(capsys, "--dask", "tcp://127.0.0.1:1", "--dask-timeout", "2")
+    assert time.monotonic() - t0 < 10
+    assert (status, out) == (2, "")
+    assert err.startswith("error: --dask tcp://127.0.0.1:1: cannot reach the scheduler within 2 s (")
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert folder_state(case) == before
