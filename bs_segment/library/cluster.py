@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import time
 
@@ -45,6 +46,11 @@ class DaskClient:
                 self.cluster.close()
 
 
+def _tag(rel):
+    """A short tag of a take for its task key (the take is hashed by the worker, not here)."""
+    return hashlib.sha256(rel.encode("utf-8", "surrogateescape")).hexdigest()[:12]
+
+
 def run_dask(tasks, on_result, check, dask, budget, params):
     """The same per-take function on the cluster of ``dask`` (a :class:`DaskClient`)."""
     from dask.distributed import as_completed
@@ -59,7 +65,7 @@ def run_dask(tasks, on_result, check, dask, budget, params):
         else:
             todo.append(task)
     client = dask.client
-    futures = {client.submit(segment_task, t, pure=False, key=f"bs_segment-{i}-{t.library['sha256'][:12]}"): t
+    futures = {client.submit(segment_task, t, pure=False, key=f"bs_segment-{i}-{_tag(t.rel)}"): t
                for i, t in enumerate(todo)}
     try:
         waiting = as_completed(futures)

@@ -344,3 +344,69 @@ def test_no_scheduler_at_the_address_is_one_line_within_the_timeout(case, capsys
     assert err.startswith("error: --dask tcp://127.0.0.1:1: cannot reach the scheduler within 2 s (")
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert folder_state(case) == before
+
+
+class _Done:
+    """A future already done (the fake cluster runs each task when it is submitted)."""
+
+    def __init__(self, fn, arg):
+        try:
+            self.value, self.error = fn(arg), None
+        except Exception as exc:  # noqa: BLE001
+            self.value, self.error = None, exc
+
+    def result(self):
+        if self.error is not None:
+            raise self.error
+        return self.value
+
+
+class _Completed:
+    def __init__(self, futures):
+        self.left = list(futures)
+
+    def is_empty(self):
+        return not self.left
+
+    def next_batch(self, block=False):
+        batch, self.left = self.left, []
+        return batch
+
+
+class _InProcessClient:
+    keys = []
+
+    def __init__(self, address, timeout=None):
+        pass
+
+    def submit(self, fn, arg, pure=True, key=None):
+        self.keys.append(key)
+        return _Done(fn, arg)
+
+    def cancel(self, futures):
+        pass
+
+    def close(self):
+        pass
+
+
+def test_the_dask_runner_records_each_take_like_the_pool(case, capsys, monkeypatch):
+    """The cluster path (a stand-in client that runs each task in this process): the same index
+    lines as the pool for good takes and one bad one, and task keys made before any take is hashed."""
+    os.mkfifo(case / "lib" / "pipe.bvh")
+    dask = types.ModuleType("dask")
+    distributed = types.ModuleType("dask.distributed")
+    distributed.Client, distributed.LocalCluster, distributed.as_completed = _InProcessClient, None, _Completed
+    dask.distributed = distributed
+    monkeypatch.setitem(sys.modules, "dask", dask)
+    monkeypatch.setitem(sys.modules, "dask.distributed", distributed)
+    _InProcessClient.keys = []
+    status, out, err = _library(capsys, "--dask", "tcp://stand-in:8786")
+    assert (status, err) == (1, "")
+    assert len(_InProcessClient.keys) == 2 and all(k.startswith("bs_segment-") for k in _InProcessClient.keys)
+    dask_index = (case / "out" / "index.jsonl").read_text()
+    shutil.rmtree(case / "out")
+    monkeypatch.delitem(sys.modules, "dask")
+    monkeypatch.delitem(sys.modules, "dask.distributed")
+    assert _library(capsys)[0] == 1
+    assert dask_index == (case / "out" / "index.jsonl").read_text()
