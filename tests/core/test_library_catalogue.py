@@ -410,3 +410,27 @@ def test_the_dask_runner_records_each_take_like_the_pool(case, capsys, monkeypat
     monkeypatch.delitem(sys.modules, "dask.distributed")
     assert _library(capsys)[0] == 1
     assert dask_index == (case / "out" / "index.jsonl").read_text()
+
+
+def test_a_take_the_reader_may_not_open_is_one_failed_line(case, monkeypatch):
+    """No permission to read a take (as any user: the open is refused by a stand-in for the kernel),
+    read in this process by the library's own worker function."""
+    import errno
+
+    from bs_segment.io import _text
+    from bs_segment.library import run_library, segment_task
+    real = os.open
+    bad = str(case / "lib" / "90_02.amc")
+
+    def refusing_open(path, *a, **k):
+        if os.fspath(path) == bad:
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES), path)
+        return real(path, *a, **k)
+    monkeypatch.setattr(_text.os, "open", refusing_open)
+
+    def in_process(tasks, on_result, check):
+        for task in tasks:
+            on_result(task, *segment_task(task))
+    res = run_library(["lib"], "out", runner=in_process, quiet=True)
+    assert res.exit_status == 1
+    _assert_one_failed(case, "90_02.amc", f"{bad}: cannot read: Permission denied")
