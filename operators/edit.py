@@ -15,18 +15,15 @@ operator here is one undo step.
 """
 
 import json
+from collections import Counter
 
 import bpy
 from bpy.props import EnumProperty, IntProperty
 
 from . import output
 from .job import SegmentJob
-from .pipeline import SegmentFailed, finish, prepare, run_core
+from .pipeline import Outcome, SegmentFailed, prepare, run_core
 from .segment import ModalSegment, _armature_poll
-
-_KINDS = (('AUTO', "Automatic", "The markers that were edited: the timeline's, else the action's pose markers"),
-          ('TIMELINE', "Timeline", "The scene's timeline markers"),
-          ('POSE', "Pose Markers", "The action's pose markers (Action editor, Show Pose Markers)"))
 
 
 def _segmented(cls, context):
@@ -41,33 +38,54 @@ def _segmented(cls, context):
 
 
 def _marker_sets(obj, scene, summary):
-    """kind -> (markers collection, our recorded names, the user's markers at segmentation)."""
+    """kind -> (markers, names that say a cut wherever the marker is, the user's markers at the last write)."""
     rec = output.load_record(obj) or {}
     before = summary.get("user_markers") or {}
+    adopted = summary.get("adopted_markers") or {}
     action = obj.animation_data.action
-    return {
-        "TIMELINE": (scene.timeline_markers, {n for n, _f in rec.get("timeline_markers", [])},
-                     {(n, int(f)) for n, f in before.get("timeline", [])}),
-        "POSE": (action.pose_markers, {n for n, _f in rec.get("pose_markers", [])},
-                 {(n, int(f)) for n, f in before.get("pose", [])}),
-    }
+    return {kind: (markers, {n for n, _f in rec.get(key, [])} | {n for n, _f in adopted.get(kind, [])},
+                   {(n, int(f)) for n, f in before.get(kind, [])})
+            for kind, markers, key in (("timeline", scene.timeline_markers, "timeline_markers"),
+                                       ("pose", action.pose_markers, "pose_markers"))}
 
 
-def marker_cuts(obj, scene, summary, kind='AUTO'):
-    """``(kind, frames)``: the cut frames the markers of ``kind`` now say (see the module)."""
-    sets = _marker_sets(obj, scene, summary)
+def _is_cut_marker(m, cut_names, before):
+    return m.name in cut_names or (m.name, int(m.frame)) not in before
+
+
+def marker_cuts(obj, scene, summary):
+    """The cut frames the markers now say, timeline and pose markers read together: a cut
+    stays where both sets still have its marker; a cut whose marker was moved away or deleted
+    in either set is gone; every frame a cut marker was moved to, or a marker was added at
+    since the last write, in either set, is a cut (the user's markers from before are not)."""
     lo, hi = int(summary["frame_start"]), int(summary["frame_end"])
+    now = {kind: {int(m.frame) for m in markers if _is_cut_marker(m, names, before) and lo < int(m.frame) <= hi}
+           for kind, (markers, names, before) in _marker_sets(obj, scene, summary).items()}
+    cuts, tl, pose = set(summary["cuts"]), now["timeline"], now["pose"]
+    return sorted((cuts & tl & pose) | (tl - cuts) | (pose - cuts))
 
-    def frames_of(k):
-        markers, ours, before = sets[k]
-        return sorted({int(m.frame) for m in markers
-                       if (m.name in ours or (m.name, int(m.frame)) not in before) and lo < int(m.frame) <= hi})
 
-    if kind == 'AUTO':
-        now = {k: frames_of(k) for k in sets}
-        kind = 'TIMELINE' if now['TIMELINE'] != summary["cuts"] or now['POSE'] == summary["cuts"] else 'POSE'
-        return kind, now[kind]
-    return kind, frames_of(kind)
+def markers_edited(obj, scene, summary):
+    """True when the markers say other cuts than the stored segmentation (Update them first)."""
+    return marker_cuts(obj, scene, summary) != list(summary["cuts"])
+
+
+def users_cut_markers(obj, scene, summary, frames):
+    """``{"timeline": {frame: name}, "pose": {...}}``: at each of ``frames``, a marker of the
+    user's (added since the last write, or already a cut's marker) that says that cut: it is
+    adopted as the cut's marker instead of a second one of ours (see :func:`.output.write_output`)."""
+    from . import ownership
+    action = obj.animation_data.action
+    own = {"timeline": ownership.own_timeline_markers(scene, action), "pose": ownership.own_pose_markers(action)}
+    wanted = set(frames)
+    out = {}
+    for kind, (markers, names, before) in _marker_sets(obj, scene, summary).items():
+        out[kind] = {}
+        for m in markers:
+            f = int(m.frame)
+            if f in wanted and f not in out[kind] and m not in own[kind] and _is_cut_marker(m, names, before):
+                out[kind][f] = m.name
+    return out
 
 
 def restore_recorded_markers(obj, scene, summary):
@@ -104,15 +122,66 @@ def _update_params(summary, source_frame_start, frames):
     return params
 
 
+def _length(seg):
+    return seg["end"] - seg["start"] + 1
+
+
+def keep_grouping(summary, old):
+    """The core's clips at the updated cuts (``summary``), grouped as the user left them in
+    ``old``: a clip still there (it and an old clip share at least half of the shorter one's
+    frames; the pairs sharing most first, each clip used once) keeps its old clip's behaviour,
+    with its name and the user's merges and splits; a new clip joins the behaviour of the
+    kept clips the core groups it with (most frames), else a new behaviour with a new name."""
+    new_segs, old_segs = summary["segments"], old["segments"]
+    pairs = []
+    for i, n in enumerate(new_segs):
+        for j, o in enumerate(old_segs):
+            shared = min(n["end"], o["end"]) - max(n["start"], o["start"]) + 1
+            if shared > 0 and shared >= 0.5 * min(_length(n), _length(o)):
+                pairs.append((shared, i, j))
+    kept, used = {}, set()
+    for _shared, i, j in sorted(pairs, key=lambda p: (-p[0], p[1], p[2])):
+        if i not in kept and j not in used:
+            kept[i] = old_segs[j]["behavior"]
+            used.add(j)
+    keys = []
+    for i, n in enumerate(new_segs):
+        if i in kept:
+            keys.append(kept[i])
+            continue
+        votes = Counter()
+        for k, key in kept.items():
+            if new_segs[k]["behavior"] == n["behavior"]:
+                votes[key] += _length(new_segs[k])
+        keys.append(votes.most_common(1)[0][0] if votes else ("new", n["behavior"]))
+    summary = dict(summary, names_used=list(old.get("names_used") or [b["name"] for b in old["behaviors"]]))
+    return regroup(summary, keys, {b["number"]: b for b in old["behaviors"]})
+
+
+def update_writer(summary_then):
+    """The write step of Update from Markers (main thread, after the core): our markers back
+    where they were written, the user's cut markers adopted, the clips grouped as the user
+    left them (:func:`keep_grouping`), the output rewritten. Returns an :class:`Outcome`."""
+    def write(obj, scene, prepared, result, report):
+        old = output.load_summary(obj.animation_data.action) or summary_then
+        restore_recorded_markers(obj, scene, old)
+        summary = output.build_summary(prepared.source, prepared.motion, result)
+        adopt = users_cut_markers(obj, scene, old, summary["cuts"])
+        summary = keep_grouping(summary, old)
+        removal = output.write_output(obj, scene, prepared.source, summary, regrouped_report(report, summary),
+                                      keep_names=True, adopt=adopt)
+        return Outcome(prepared.source, prepared.motion, result, report, summary, prepared.info, removal)
+    return write
+
+
 class BSSEG_OT_update_from_markers(ModalSegment, bpy.types.Operator):
-    """Rebuild the clips, tracks, strips, stored results and behaviours from the cut markers as they are now: """ \
-        """move, delete or add markers first (markers added since Segment are new cuts)"""
+    """Rebuild the clips at the cut markers as they are now, timeline and pose markers together: """ \
+        """a cut whose marker was moved or deleted in either is gone, every frame a marker was moved to or """ \
+        """added at since in either is a cut. Clips still there keep their behaviour and its name; only new """ \
+        """clips are grouped"""
     bl_idname = "bsseg.update_from_markers"
     bl_label = "Update from Markers"
     bl_options = {'REGISTER', 'UNDO'}
-
-    markers: EnumProperty(name="Markers", items=_KINDS, default='AUTO',
-                          description="Which markers hold the cuts")
 
     @classmethod
     def poll(cls, context):
@@ -121,54 +190,58 @@ class BSSEG_OT_update_from_markers(ModalSegment, bpy.types.Operator):
     def _job_args(self, context):
         obj, scene = context.active_object, context.scene
         summary = output.load_summary(obj.animation_data.action)
-        kind, frames = marker_cuts(obj, scene, summary, self.markers)
-        self._kind, self._n = kind, len(frames)
-        return obj, scene, _update_params(summary, int(summary["frame_start"]), frames), \
-            (lambda o, s: restore_recorded_markers(o, s, output.load_summary(o.animation_data.action) or summary))
+        frames = marker_cuts(obj, scene, summary)
+        self._n = len(frames)
+        return obj, scene, _update_params(summary, int(summary["frame_start"]), frames), update_writer(summary)
 
     def done_message(self, outcome):
-        return f"From {self._n} {'timeline' if self._kind == 'TIMELINE' else 'pose'} marker cut(s): " \
-               + outcome.message()
+        return f"From {self._n} cut marker(s): " + outcome.message()
 
     def execute(self, context):
-        obj, scene, params, before_write = self._job_args(context)
+        obj, scene, params, write = self._job_args(context)
         try:
             prepared = prepare(obj, scene, params)
             result, report = run_core(prepared)
         except SegmentFailed as exc:
             self.report({'ERROR'}, str(exc))
             return {'CANCELLED'}
-        before_write(obj, scene)
-        outcome = finish(obj, scene, prepared, result, report)
-        self.report({'INFO'}, self.done_message(outcome))
+        outcome = write(obj, scene, prepared, result, report)
+        self.report({'WARNING'} if outcome.notes() else {'INFO'}, self.done_message(outcome))
         return {'FINISHED'}
 
     def invoke(self, context, _event):
-        obj, scene, params, before_write = self._job_args(context)
-        return self.start_job(context, lambda: SegmentJob(obj, scene, params, before_write=before_write))
+        obj, scene, params, write = self._job_args(context)
+        return self.start_job(context, lambda: SegmentJob(obj, scene, params, write=write))
 
 
 # grouping edits ---------------------------------------------------------------------------
 
-def regroup(summary, keys):
+def regroup(summary, keys, names=None):
     """A copy of ``summary`` whose segment ``i`` belongs to group ``keys[i]``: behaviours
-    numbered again by first appearance, each keeping the user's name of the behaviour its
-    key names (an old number), the words of its clips and their length-weighted cycle."""
+    numbered again by first appearance; a group whose key is in ``names`` (default: the
+    summary's behaviours by number) keeps that behaviour's name, any other gets a name no
+    behaviour of this action has had (:func:`.output.fresh_name`); each gets the words of its
+    clips and their length-weighted cycle."""
     summary = json.loads(json.dumps(summary))
-    old = {b["number"]: b for b in summary["behaviors"]}
+    names = {b["number"]: b for b in summary["behaviors"]} if names is None else names
     order = list(dict.fromkeys(keys))
     number_of = {k: i + 1 for i, k in enumerate(order)}
+    taken = [names[k]["name"] for k in order if k in names]
     fps = float(summary["fps"])
     behaviors = []
     for k in order:
         clips = [s for s, key in zip(summary["segments"], keys) if key == k]
         num = number_of[k]
-        prev = old.get(k) if isinstance(k, int) else None
-        cyc = [(s["end"] - s["start"] + 1, s["cycle_frames"]) for s in clips if s.get("cycle_frames")]
+        prev = names.get(k)
+        if prev is not None:
+            name, custom = prev["name"], bool(prev.get("custom"))
+        else:
+            name, custom = output.fresh_name(summary, taken), False
+            taken.append(name)
+        cyc = [(_length(s), s["cycle_frames"]) for s in clips if s.get("cycle_frames")]
         cycle = sum(w * c for w, c in cyc) / sum(w for w, _c in cyc) if cyc else None
-        custom = bool(prev and prev.get("custom"))
         behaviors.append({
-            "number": num, "name": prev["name"] if custom else output.default_name(num), "custom": custom,
+            "number": num, "name": name, "custom": custom,
             "id": num - 1, "words": list(dict.fromkeys(s["word"] for s in clips if s.get("word"))),
             "word": clips[0].get("word"), "clips": [[s["start"], s["end"]] for s in clips],
             "cycle_frames": cycle, "cycle_seconds": cycle / fps if cycle else None,
@@ -177,7 +250,7 @@ def regroup(summary, keys):
         s["behavior"] = number_of[k]
     summary["behaviors"] = behaviors
     output._name_segments(summary)
-    return summary
+    return output.remember_names(summary)
 
 
 def regrouped_report(report, summary):
@@ -203,22 +276,14 @@ def rewrite(obj, scene, summary):
     action = obj.animation_data.action
     report = json.loads(action[output.REPORT_KEY])
     source = find_source(obj, scene)
-    # the user's names are the edited summary's own: carry_names must not rename them again
+    # the user's names are the edited summary's own: carry_names must not rename them again;
+    # the cuts are the markers' (the operators refuse while they were edited): the user's
+    # markers that are cuts stay the cuts' markers
     for b in summary["behaviors"]:
         b.pop("track", None)
-    output.write_output(obj, scene, source, summary, regrouped_report(report, summary), keep_names=True)
-
-
-def _behavior_items(_self, context):
-    obj = context.active_object
-    summary = output.load_summary(obj.animation_data.action) if obj and obj.animation_data and \
-        obj.animation_data.action else None
-    items = [(str(b["number"]), b["name"], f"{len(b['clips'])} clip(s)") for b in (summary or {}).get("behaviors", [])]
-    _ITEMS[:] = items or [('0', "-", "")]
-    return _ITEMS
-
-
-_ITEMS = []
+    adopted = summary.get("adopted_markers") or {}
+    adopt = {kind: {int(f): n for n, f in adopted.get(kind, [])} for kind in ("timeline", "pose")}
+    output.write_output(obj, scene, source, summary, regrouped_report(report, summary), keep_names=True, adopt=adopt)
 
 
 def _active_clip(obj):
@@ -227,19 +292,63 @@ def _active_clip(obj):
     return clips[i] if clips is not None and 0 <= i < len(clips) else None
 
 
+def _target_number(props, obj):
+    """The behaviour merged into: ``into``, else the active clip's."""
+    clip = _active_clip(obj)
+    return props.into or (clip.number if clip is not None else 1)
+
+
+def _merge_items(self, context):
+    """The behaviours that can join the target (the target itself is not offered)."""
+    obj = context.active_object
+    summary = output.load_summary(obj.animation_data.action) if obj and obj.animation_data and \
+        obj.animation_data.action else None
+    target = _target_number(self, obj) if obj is not None else 0
+    items = [(str(b["number"]), b["name"], f"{len(b['clips'])} clip{'s' if len(b['clips']) != 1 else ''}")
+             for b in (summary or {}).get("behaviors", []) if b["number"] != target]
+    _ITEMS[:] = items or [('0', "-", "")]
+    return _ITEMS
+
+
+_ITEMS = []
+
+
+def _editable_grouping(cls, context):
+    """The summary when the grouping can be edited (the markers say the stored cuts), else None."""
+    summary = _segmented(cls, context)
+    if summary is None:
+        return None
+    if markers_edited(context.active_object, context.scene, summary):
+        cls.poll_message_set("The cut markers were moved, added or deleted: press Update from Markers first")
+        return None
+    return summary
+
+
+def merged_name(into, other):
+    """``(name, why)`` of a merge: the name of the behaviour merged into, unless only the other
+    one's name was given by the user."""
+    if other.get("custom") and not into.get("custom"):
+        return other["name"], f"your name '{other['name']}' wins over '{into['name']}'"
+    if into.get("custom") and other.get("custom"):
+        return into["name"], f"the name of the behaviour merged into; your name '{other['name']}' is gone"
+    return into["name"], "the name of the behaviour merged into"
+
+
 class BSSEG_OT_merge_behaviors(bpy.types.Operator):
-    """Make the chosen behaviour part of the active clip's behaviour (one track, one name)"""
+    """Make another behaviour part of the active clip's behaviour (one track, one name: the name of """ \
+        """the behaviour merged into, or the one you gave either)"""
     bl_idname = "bsseg.merge_behaviors"
     bl_label = "Merge Behaviours"
     bl_options = {'REGISTER', 'UNDO'}
 
     other: EnumProperty(name="Merge", description="The behaviour that joins the active clip's behaviour",
-                        items=_behavior_items)
-    into: IntProperty(name="Into", description="Behaviour number to merge into (0: the active clip's)", default=0)
+                        items=_merge_items)
+    into: IntProperty(name="Into", description="Behaviour number to merge into (0: the active clip's)", default=0,
+                      options={'HIDDEN', 'SKIP_SAVE'})
 
     @classmethod
     def poll(cls, context):
-        summary = _segmented(cls, context)
+        summary = _editable_grouping(cls, context)
         if summary is None:
             return False
         if len(summary["behaviors"]) < 2:
@@ -248,34 +357,43 @@ class BSSEG_OT_merge_behaviors(bpy.types.Operator):
         return True
 
     def invoke(self, context, _event):
-        return context.window_manager.invoke_props_dialog(self)
+        return context.window_manager.invoke_props_dialog(self, title="Merge Behaviours")
+
+    def draw(self, context):
+        obj = context.active_object
+        summary = output.load_summary(obj.animation_data.action) or {"behaviors": []}
+        target = _target_number(self, obj)
+        name = next((b["name"] for b in summary["behaviors"] if b["number"] == target), "?")
+        col = self.layout.column()
+        col.label(text=f"Into {name} (the selected clip's behaviour)")
+        col.prop(self, "other", text="Merge")
 
     def execute(self, context):
         obj = context.active_object
         summary = output.load_summary(obj.animation_data.action)
-        clip = _active_clip(obj)
-        into = self.into or (clip.number if clip is not None else 1)
+        into = _target_number(self, obj)
         other = int(self.other)
-        numbers = {b["number"] for b in summary["behaviors"]}
-        if into not in numbers or other not in numbers:
+        by_number = {b["number"]: b for b in summary["behaviors"]}
+        if into not in by_number or other not in by_number:
             self.report({'ERROR'}, "No such behaviour in the segmentation")
             return {'CANCELLED'}
         if into == other:
             self.report({'ERROR'}, "Choose another behaviour than the one to merge into")
             return {'CANCELLED'}
-        names = {b["number"]: b["name"] for b in summary["behaviors"]}
+        name, why = merged_name(by_number[into], by_number[other])
+        names = dict(by_number)
+        names[into] = dict(by_number[into], name=name,
+                           custom=bool(by_number[into].get("custom") or by_number[other].get("custom")))
         keys = [into if s["behavior"] == other else s["behavior"] for s in summary["segments"]]
-        new = regroup(summary, keys)
-        target = next(b for b in new["behaviors"] if b["number"] == new["segments"][keys.index(into)]["behavior"])
-        if not target["custom"] and next(b for b in summary["behaviors"] if b["number"] == into).get("custom"):
-            target["name"] = names[into]
+        new = regroup(summary, keys, names)
         rewrite(obj, context.scene, new)
-        self.report({'INFO'}, f"{names[other]} merged into {names[into]}: {len(new['behaviors'])} behaviours")
+        self.report({'INFO'}, f"{by_number[other]['name']} merged into {by_number[into]['name']}: named '{name}' "
+                              f"({why}); {len(new['behaviors'])} behaviours")
         return {'FINISHED'}
 
 
 class BSSEG_OT_split_behavior(bpy.types.Operator):
-    """Make the active clip a behaviour of its own (the other clips keep their behaviour)"""
+    """Make the active clip a behaviour of its own, with a new name (the other clips keep their behaviour)"""
     bl_idname = "bsseg.split_behavior"
     bl_label = "Split Behaviour"
     bl_options = {'REGISTER', 'UNDO'}
@@ -284,7 +402,7 @@ class BSSEG_OT_split_behavior(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        summary = _segmented(cls, context)
+        summary = _editable_grouping(cls, context)
         if summary is None:
             return False
         obj = context.active_object
@@ -294,7 +412,8 @@ class BSSEG_OT_split_behavior(bpy.types.Operator):
             return False
         beh = next((b for b in summary["behaviors"] if b["number"] == clip.number), None)
         if beh is None or len(beh["clips"]) < 2:
-            cls.poll_message_set("The active clip is its behaviour's only clip")
+            cls.poll_message_set(f"The selected clip is the only clip of {beh['name'] if beh else 'its behaviour'}: "
+                                 "select a clip of a behaviour with two or more")
             return False
         return True
 
@@ -313,7 +432,8 @@ class BSSEG_OT_split_behavior(bpy.types.Operator):
         new = regroup(summary, keys)
         rewrite(obj, context.scene, new)
         obj.bs_segment_clip_index = i
-        self.report({'INFO'}, f"Clip {i + 1} is now {new['segments'][i]['behavior_name']}")
+        self.report({'INFO'}, f"Clip {i + 1} split off from {summary['segments'][i]['behavior_name']}: "
+                              f"now {new['segments'][i]['behavior_name']}")
         return {'FINISHED'}
 
 

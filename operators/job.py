@@ -34,7 +34,7 @@ class SegmentJob:
     ``error`` holds the one-line message) or ``"cancelled"``.
     """
 
-    def __init__(self, obj, scene, params, *, before_write=None):
+    def __init__(self, obj, scene, params, *, write=None):
         self.obj_name = obj.name if obj is not None else ""
         self.scene_name = scene.name
         self.prepared = prepare(obj, scene, params)    # SegmentFailed on bad input, nothing started
@@ -43,7 +43,7 @@ class SegmentJob:
         self.stage = "reading the action"
         self.state = "new"
         self.error = None
-        self.before_write = before_write      # before_write(obj, scene), main thread, just before writing
+        self.write = write or finish          # write(obj, scene, prepared, result, report) -> Outcome, main thread
         self._cancel = threading.Event()
         self._thread = None
         self._result = None
@@ -130,6 +130,4 @@ class SegmentJob:
             raise SegmentFailed(f"The action of '{self.obj_name}' changed while segmenting; nothing written")
         self.prepared.source = source
         result, report = self._result
-        if self.before_write is not None:
-            self.before_write(obj, scene)
-        return finish(obj, scene, self.prepared, result, report)
+        return self.write(obj, scene, self.prepared, result, report)

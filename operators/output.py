@@ -33,6 +33,23 @@ def default_name(number):
     return behavior_name(int(number) - 1)
 
 
+def fresh_name(summary, taken=()):
+    """A default name no behaviour of this action has had (``summary["names_used"]``, every
+    name given since Segment, and ``taken``): ``"Behaviour k"`` for the smallest such k."""
+    used = set(summary.get("names_used") or []) | set(taken)
+    k = 1
+    while default_name(k) in used:
+        k += 1
+    return default_name(k)
+
+
+def remember_names(summary):
+    """Add the current behaviour names to ``summary["names_used"]`` (kept in order)."""
+    summary["names_used"] = list(dict.fromkeys([*(summary.get("names_used") or []),
+                                                *(b["name"] for b in summary["behaviors"])]))
+    return summary
+
+
 def strip_name(behavior_name_, k):
     return f"{behavior_name_} clip {k}"
 
@@ -67,7 +84,8 @@ def carry_names(summary, previous):
         used_new.add(number)
         by_number[number].update(name=name, custom=True)
     _name_segments(summary)
-    return summary
+    summary["names_used"] = []
+    return remember_names(summary)
 
 
 def _name_segments(summary):
@@ -140,7 +158,7 @@ def build_summary(source, motion, result):
         "behaviors": beh,
     }
     _name_segments(summary)
-    return summary
+    return remember_names(summary)
 
 
 def load_summary(action):
@@ -209,11 +227,15 @@ def clear_output(obj, bpy_data, *, keep_action=None):
     return removal
 
 
-def write_output(obj, scene, source, summary, report, *, keep_names=False):
+def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt=None):
     """Replace this object's previous output by markers, tracks and stored results.
 
     The user's behaviour names of the previous output are carried over (:func:`carry_names`)
-    unless ``keep_names`` (the summary's names are already the user's). Returns the
+    unless ``keep_names`` (the summary's names are already the user's). ``adopt``:
+    ``{"timeline": {frame: name}, "pose": {frame: name}}``, markers of the user's that are
+    cuts (Update from Markers): such a cut gets no marker of ours in that set, the user's
+    is its marker (left as it is, never removed by Clear), and the other set's marker of
+    ours takes its name, so both sets hold one marker per cut under one name. Returns the
     :class:`.ownership.Removal` of the previous output (what was left, what could not be
     read), for the operator's report."""
     import bpy
@@ -231,18 +253,25 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False):
     # the markers that are not ours: a marker added after this is a new cut (Update from Markers)
     summary["user_markers"] = {"timeline": [[m.name, int(m.frame)] for m in scene.timeline_markers],
                                "pose": [[m.name, int(m.frame)] for m in action.pose_markers]}
+    adopt = adopt or {}
+    users_tl, users_pose = adopt.get("timeline") or {}, adopt.get("pose") or {}
+    summary["adopted_markers"] = {
+        "timeline": [[users_tl[f], int(f)] for f in summary["cuts"] if f in users_tl],
+        "pose": [[users_pose[f], int(f)] for f in summary["cuts"] if f in users_pose]}
     first = {}
     for s in summary["segments"]:
         first.setdefault(s["start"], s)
     timeline, pose = {sc: [] for sc in scenes}, []
     for frame in summary["cuts"]:
         seg = first.get(frame)
-        name = seg["behavior_name"] if seg else "Cut"
+        name = users_tl.get(frame) or users_pose.get(frame) or (seg["behavior_name"] if seg else "Cut")
         for sc in scenes:
-            timeline[sc].append(sc.timeline_markers.new(name, frame=frame))
-        pm = action.pose_markers.new(name)
-        pm.frame = frame
-        pose.append(pm)
+            if not (sc == scene and frame in users_tl):
+                timeline[sc].append(sc.timeline_markers.new(name, frame=frame))
+        if frame not in users_pose:
+            pm = action.pose_markers.new(name)
+            pm.frame = frame
+            pose.append(pm)
 
     adt = obj.animation_data
     tracks = []
@@ -301,8 +330,9 @@ def rename_behavior(obj, number, new_name):
         return beh["name"] if beh else None
     old = beh["name"]
     track = _track_of(obj, action, beh)
-    beh.update(name=new_name, custom=new_name != default_name(number))
+    beh.update(name=new_name, custom=True)
     _name_segments(summary)
+    remember_names(summary)
     starts = {int(c[0]) for c in beh["clips"]}
     scene = _scene_of_record(action)
     if scene is not None:

@@ -75,11 +75,14 @@ def _check_summary(s):
                        for c in b["clips"]),
                "'behaviors' holds an entry that is not a behaviour with clips")
         _check(b.get("cycle_frames") is None or b["cycle_frames"] > 0, "a behaviour's cycle is not positive")
-    marks = s.get("user_markers", {})
-    _check(isinstance(marks, dict) and all(
-        isinstance(marks.get(k, []), list) and all(isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
-                                                   and _num(p[1]) for p in marks.get(k, []))
-        for k in ("timeline", "pose")), "'user_markers' is not a list of markers")
+    for key in ("user_markers", "adopted_markers"):
+        marks = s.get(key, {})
+        _check(isinstance(marks, dict) and all(
+            isinstance(marks.get(k, []), list) and all(isinstance(p, list) and len(p) == 2 and isinstance(p[0], str)
+                                                       and _num(p[1]) for p in marks.get(k, []))
+            for k in ("timeline", "pose")), f"'{key}' is not a list of markers")
+    used = s.get("names_used", [])
+    _check(isinstance(used, list) and all(isinstance(n, str) for n in used), "'names_used' is not a list of names")
     return s
 
 

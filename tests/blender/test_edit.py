@@ -27,21 +27,41 @@ def _summary(action):
     return json.loads(action["bs_segment_summary"])
 
 
+def _cut_markers(bpy, obj, action):
+    """kind -> [(frame, name)] of the markers that say the cuts: ours and the user's adopted ones."""
+    summary = _summary(action)
+    adopted = summary.get("adopted_markers") or {}
+    scene = bpy.context.scene
+    out = {}
+    for kind, markers in (("timeline", scene.timeline_markers), ("pose", action.pose_markers)):
+        users = {(n, f) for n, f in adopted.get(kind, [])}
+        out[kind] = sorted([(m.frame, m.name) for m in su.own_markers(markers)]
+                           + [(m.frame, m.name) for m in markers if (m.name, m.frame) in users])
+    return out
+
+
 def _check_output_agrees(bpy, obj, action, cuts):
-    """Markers, tracks, strips, the clip list and both stored results say the same cuts."""
+    """Markers, tracks, strips, the clip list and both stored results say the same cuts; one
+    marker per cut in each set, the timeline's and the pose markers' the same."""
     summary = _summary(action)
     report = json.loads(action["bs_segment_report"])
     assert summary["cuts"] == cuts == report["cuts"]
     assert [s["start"] for s in summary["segments"]] == [summary["frame_start"]] + cuts
-    scene = bpy.context.scene
-    assert sorted(m.frame for m in su.own_markers(scene.timeline_markers)) == cuts
-    assert sorted(m.frame for m in su.own_markers(action.pose_markers)) == cuts
+    marks = _cut_markers(bpy, obj, action)
+    assert [f for f, _n in marks["timeline"]] == cuts and marks["timeline"] == marks["pose"], marks
+    for markers in (bpy.context.scene.timeline_markers, action.pose_markers):
+        assert sorted(m.frame for m in markers if m.frame in cuts) == cuts     # nothing stacked on a cut
     strips = sorted((int(s.frame_start), int(s.frame_end)) for t in su.own_tracks(obj) for s in t.strips)
     assert strips == [(s["start"], max(s["end"], s["start"] + 1)) for s in summary["segments"]]
     assert [(c.start, c.end, c.number) for c in obj.bs_segment_clips] == [
         (s["start"], s["end"], s["behavior"]) for s in summary["segments"]]
     assert [t.name for t in su.own_tracks(obj)] == [b["name"] for b in summary["behaviors"]]
+    assert set(summary["names_used"]) >= {b["name"] for b in summary["behaviors"]}
     return summary
+
+
+def _names(action):
+    return [s["behavior_name"] for s in _summary(action)["segments"]]
 
 
 def test_update_after_moving_a_marker(segmented, capfd):
@@ -54,37 +74,130 @@ def test_update_after_moving_a_marker(segmented, capfd):
     want = [cuts[0], cuts[1] + 25, cuts[2]]
     summary = _check_output_agrees(bpy, obj, action, want)
     out = capfd.readouterr().out
-    assert "From 3 timeline marker cut(s)" in out and "changed by hand" not in out, out   # the edit is the cuts
+    assert "From 3 cut marker(s)" in out and "changed by hand" not in out, out   # the edit is the cuts
     assert len(scene.timeline_markers) == len(want) + 1 and "user before" in scene.timeline_markers
-    # the behaviours are found again at the moved cut: A B C A
+    # every clip is still there: it keeps its behaviour and name
     assert [s["behavior"] for s in summary["segments"]] == [1, 2, 3, 1]
+    assert _names(action) == ["Behaviour 1", "Behaviour 2", "Behaviour 3", "Behaviour 1"]
 
 
-def test_update_after_deleting_a_marker(segmented, capfd):
+def test_update_after_deleting_a_marker_keeps_every_name(segmented, capfd):
     bpy, obj, action = segmented
     scene = bpy.context.scene
     cuts = _summary(action)["cuts"]
-    scene.timeline_markers.remove(next(m for m in su.own_markers(scene.timeline_markers) if m.frame == cuts[2]))
+    before = _names(action)
+    scene.timeline_markers.remove(next(m for m in su.own_markers(scene.timeline_markers) if m.frame == cuts[1]))
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
-    summary = _check_output_agrees(bpy, obj, action, cuts[:2])
+    summary = _check_output_agrees(bpy, obj, action, [cuts[0], cuts[2]])
     assert len(summary["segments"]) == 3
+    # B and C are one clip now: it is the longer one's (C), A and the last A keep theirs
+    assert _names(action) == [before[0], before[2], before[3]] == ["Behaviour 1", "Behaviour 3", "Behaviour 1"]
     assert "changed by hand" not in capfd.readouterr().out
 
 
-def test_update_after_adding_a_marker_keeps_the_users_marker(segmented):
+def test_a_cut_deleted_in_the_pose_markers_is_gone_from_both(segmented):
+    bpy, obj, action = segmented
+    cuts = _summary(action)["cuts"]
+    action.pose_markers.remove(next(m for m in su.own_markers(action.pose_markers) if m.frame == cuts[2]))
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, cuts[:2])
+
+
+def test_a_marker_added_is_the_cuts_marker_once_with_its_name(segmented):
     bpy, obj, action = segmented
     scene = bpy.context.scene
     cuts = _summary(action)["cuts"]
     new = (cuts[0] + cuts[1]) // 2
-    scene.timeline_markers.new("F_added", frame=new)
+    scene.timeline_markers.new("F_added", frame=new)          # M on the timeline
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
-    _check_output_agrees(bpy, obj, action, sorted(cuts + [new]))
-    assert scene.timeline_markers["F_added"].frame == new         # the user's marker is left as it is
+    want = sorted(cuts + [new])
+    _check_output_agrees(bpy, obj, action, want)
+    assert [m.name for m in scene.timeline_markers if m.frame == new] == ["F_added"]     # one, the user's
+    assert [m.name for m in action.pose_markers if m.frame == new] == ["F_added"]        # its name in both
     assert scene.timeline_markers["user before"].frame == 60      # not a cut: it was there before
-    # a second update finds the same cuts (the user's added marker is now one of "before",
-    # and ours sits at its frame)
+    names = _names(action)
+    assert names[0] == "Behaviour 1" and names[2:] == ["Behaviour 2", "Behaviour 3", "Behaviour 1"]
+    # a second update finds the same cuts and writes nothing twice
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, want)
+    # the user's marker moves the cut, and stays the user's: Clear leaves it
+    scene.timeline_markers["F_added"].frame = new + 10
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, sorted(cuts + [new + 10]))
+    assert [m.name for m in scene.timeline_markers if m.name == "F_added"] == ["F_added"]
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert sorted(m.name for m in scene.timeline_markers) == ["F_added", "user before"]
+    assert not len(action.pose_markers)
+
+
+def test_a_pose_marker_added_is_a_cut_in_both_sets(segmented):
+    bpy, obj, action = segmented
+    cuts = _summary(action)["cuts"]
+    new = (cuts[1] + cuts[2]) // 2
+    pm = action.pose_markers.new("Turn")                      # M in the Action editor
+    pm.frame = new
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
     _check_output_agrees(bpy, obj, action, sorted(cuts + [new]))
+    assert [m.name for m in bpy.context.scene.timeline_markers if m.frame == new] == ["Turn"]
+    assert [m.name for m in action.pose_markers if m.frame == new] == ["Turn"]
+
+
+def test_update_keeps_the_users_merge_split_and_names(segmented):
+    bpy, obj, action = segmented
+    scene = bpy.context.scene
+    obj.bs_segment_clips[2].name = "Punch"                    # Behaviour 3
+    obj.bs_segment_clip_index = 1
+    assert bpy.ops.bsseg.merge_behaviors(other='3') == {'FINISHED'}
+    assert _names(action) == ["Behaviour 1", "Punch", "Punch", "Behaviour 1"]   # the user's name wins
+    obj.bs_segment_clip_index = 3
+    assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
+    assert _names(action) == ["Behaviour 1", "Punch", "Punch", "Behaviour 4"]   # a name never used
+    cuts = _summary(action)["cuts"]
+    next(m for m in su.own_markers(scene.timeline_markers) if m.frame == cuts[0]).frame += 20
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, [cuts[0] + 20] + cuts[1:])
+    assert _names(action) == ["Behaviour 1", "Punch", "Punch", "Behaviour 4"]
+
+
+def test_merge_keeps_the_name_merged_into_and_says_which(segmented, capfd):
+    bpy, obj, action = segmented
+    obj.bs_segment_clip_index = 2                             # Behaviour 3
+    assert bpy.ops.bsseg.merge_behaviors(other='2') == {'FINISHED'}
+    summary = _check_output_agrees(bpy, obj, action, _summary(action)["cuts"])
+    # renumbered by first appearance, but the names stay where they were
+    assert [b["name"] for b in summary["behaviors"]] == ["Behaviour 1", "Behaviour 3"]
+    assert "named 'Behaviour 3' (the name of the behaviour merged into)" in capfd.readouterr().out
+    # Split gives the split-off clip a name no behaviour of this action has had (not Behaviour 2)
+    obj.bs_segment_clip_index = 1
+    assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
+    assert _names(action) == ["Behaviour 1", "Behaviour 4", "Behaviour 3", "Behaviour 1"]
+    # renaming frees no name: the next new one is Behaviour 5
+    obj.bs_segment_clips[1].name = "Kick"
+    obj.bs_segment_clip_index = 0
+    assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
+    assert _names(action) == ["Behaviour 5", "Kick", "Behaviour 3", "Behaviour 1"]
+
+
+def test_merging_two_named_behaviours_keeps_the_targets_and_says_so(segmented, capfd):
+    bpy, obj, action = segmented
+    obj.bs_segment_clips[1].name = "Jab"
+    obj.bs_segment_clips[2].name = "Punch"
+    obj.bs_segment_clip_index = 1
+    assert bpy.ops.bsseg.merge_behaviors(other='3') == {'FINISHED'}
+    assert _names(action) == ["Behaviour 1", "Jab", "Jab", "Behaviour 1"]
+    assert "named 'Jab' (the name of the behaviour merged into; your name 'Punch' is gone)" in capfd.readouterr().out
+
+
+def test_merge_and_split_wait_for_update_when_markers_were_edited(segmented):
+    bpy, obj, action = segmented
+    cuts = _summary(action)["cuts"]
+    next(m for m in su.own_markers(action.pose_markers) if m.frame == cuts[1]).frame += 7
+    obj.bs_segment_clip_index = 0
+    for op in (bpy.ops.bsseg.merge_behaviors, bpy.ops.bsseg.split_behavior):
+        with pytest.raises(RuntimeError, match="Update from Markers first"):
+            op()
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
 
 
 def test_update_from_pose_markers(segmented):
@@ -92,7 +205,7 @@ def test_update_from_pose_markers(segmented):
     cuts = _summary(action)["cuts"]
     pm = next(m for m in su.own_markers(action.pose_markers) if m.frame == cuts[0])
     pm.frame = cuts[0] - 30
-    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}        # AUTO: the pose markers changed
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}        # the pose markers' move counts
     _check_output_agrees(bpy, obj, action, [cuts[0] - 30] + cuts[1:])
 
 
@@ -149,7 +262,7 @@ def test_merge_two_behaviours_and_undo(segmented):
     assert [b["clips"] for b in report["behaviors"]] == [[0, 3], [1, 2]]
     assert [s["behavior"] for s in report["segments"]] == [0, 1, 1, 0]
     assert obj.bs_segment_clip_index == 1                           # the list keeps its active row
-    with pytest.raises(RuntimeError, match="another behaviour"):
+    with pytest.raises(TypeError):                                 # the target is not offered
         bpy.ops.bsseg.merge_behaviors(other='2')
     assert bpy.ops.ed.undo() == {'FINISHED'}
     assert su.snapshot(bpy) == before
@@ -163,6 +276,7 @@ def test_split_a_behaviour_and_undo(segmented):
     bpy.ops.ed.undo_push(message="Split")
     summary = _check_output_agrees(bpy, obj, action, _summary(action)["cuts"])
     assert [s["behavior"] for s in summary["segments"]] == [1, 2, 3, 4]
+    assert _names(action) == ["Behaviour 1", "Behaviour 2", "Behaviour 3", "Behaviour 4"]
     assert len(su.own_tracks(obj)) == 4
     obj.bs_segment_clip_index = 0                                  # Behaviour 1 has one clip now
     with pytest.raises(RuntimeError, match="only clip"):
