@@ -10,10 +10,15 @@ import json
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty
-from mathutils import Euler, Quaternion
+from bpy.props import EnumProperty, StringProperty
 
 from . import compat, output, stored
+from .cycle import loop_quality, make_loop, root_quality
+
+_TRAVEL = (('IN_PLACE', "In Place", "Take the root's travel over the floor out: the cycle stays where it starts "
+                                    "(its height kept), as game engines' root motion or a treadmill wants"),
+           ('CARRY', "Carry On", "Keep the travel: each loop starts where the last one ended (the root's location "
+                                 "curves repeat with offset)"))
 
 _KEY_PROPS = (("co", 2, np.float64), ("handle_left", 2, np.float64), ("handle_right", 2, np.float64),
               ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
@@ -193,66 +198,8 @@ def _chosen_behavior(summary, key):
     return next((b for b in summary["behaviors"] if str(b["number"]) == key), None)
 
 
-def _rotation_curves(obj, fcurves):
-    """bone -> (rotation mode, {index: fcurve}) for the bones whose rotation is keyed."""
-    out = {}
-    for fc in fcurves:
-        path = fc.data_path
-        if not path.startswith('pose.bones["'):
-            continue
-        bone, _, prop = path[len('pose.bones["'):].partition('"].')
-        if prop not in ("rotation_quaternion", "rotation_euler", "rotation_axis_angle"):
-            continue
-        pb = obj.pose.bones.get(bone)
-        if pb is None:
-            continue
-        mode = {"rotation_quaternion": 'QUATERNION', "rotation_axis_angle": 'AXIS_ANGLE'}.get(prop, pb.rotation_mode)
-        if prop == "rotation_euler" and mode in ('QUATERNION', 'AXIS_ANGLE'):
-            mode = 'XYZ'
-        out.setdefault(bone, (mode, {}))[1][fc.array_index] = fc
-    return out
-
-
-def _quat(mode, curves, frame, rest):
-    vals = list(rest)
-    for i, fc in curves.items():
-        if i < len(vals):
-            vals[i] = fc.evaluate(frame)
-    if mode == 'QUATERNION':
-        return Quaternion(vals).normalized()
-    if mode == 'AXIS_ANGLE':
-        return Quaternion(vals[1:4], vals[0])
-    return Euler(vals, mode).to_quaternion()
-
-
-def loop_quality(obj, fcurves, first, last):
-    """How well frames ``first`` .. ``last`` loop: the largest rotation of any bone between the
-    pose at ``last`` and at ``first`` (pose mismatch), and between its per-frame rotation
-    leaving ``first`` and arriving at ``last`` (velocity mismatch), both in degrees, with
-    the bones where they are largest."""
-    import math
-    pose = vel = 0.0
-    pose_bone = vel_bone = ""
-    for bone, (mode, curves) in _rotation_curves(obj, fcurves).items():
-        rest = (1.0, 0.0, 0.0, 0.0) if mode in ('QUATERNION', 'AXIS_ANGLE') else (0.0, 0.0, 0.0)
-        if mode == 'AXIS_ANGLE':
-            rest = (0.0, 0.0, 1.0, 0.0)
-        q0, q1 = _quat(mode, curves, first, rest), _quat(mode, curves, first + 1, rest)
-        p0, p1 = _quat(mode, curves, last - 1, rest), _quat(mode, curves, last, rest)
-        d_pose = math.degrees(q0.rotation_difference(p1).angle)
-        d_pose = min(d_pose, 360.0 - d_pose)
-        leave, arrive = q0.rotation_difference(q1), p0.rotation_difference(p1)
-        d_vel = math.degrees(leave.rotation_difference(arrive).angle)
-        d_vel = min(d_vel, 360.0 - d_vel)
-        if d_pose > pose:
-            pose, pose_bone = d_pose, bone
-        if d_vel > vel:
-            vel, vel_bone = d_vel, bone
-    return {"pose_deg": pose, "pose_bone": pose_bone, "velocity_deg": vel, "velocity_bone": vel_bone}
-
-
 class BSSEG_OT_extract_cycle(bpy.types.Operator):
-    """Make one loopable cycle of a behaviour into its own cyclic action, and say how well it loops"""
+    """Make one cycle of a behaviour into its own action that loops without a jump, and say how well it closed"""
     bl_idname = "bsseg.extract_cycle"
     bl_label = "Extract Cycle"
     bl_options = {'REGISTER', 'UNDO'}
@@ -267,6 +214,8 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         description="The clip the cycle is taken from (its middle), with that clip's own cycle length",
         items=_clip_items,
     )
+    travel: EnumProperty(name="Root Travel", description="What the loop does with the root's travel over the floor",
+                         items=_TRAVEL, default='IN_PLACE')
 
     @classmethod
     def poll(cls, context):
@@ -274,6 +223,13 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
 
     def invoke(self, context, _event):
         return context.window_manager.invoke_props_dialog(self)
+
+    def draw(self, _context):
+        col = self.layout.column()
+        col.prop(self, "behavior")
+        col.prop(self, "clip")
+        col.label(text="Root travel over the floor:")
+        col.row().prop(self, "travel", expand=True)
 
     def execute(self, context):
         obj = context.active_object
@@ -302,30 +258,107 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
             return {'CANCELLED'}
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
         first = start + (end - start - length) // 2          # a cycle from the middle of the clip
-        frames = np.arange(first, first + length + 1, dtype=np.float64)
-        values = [(fc, np.array([fc.evaluate(f) for f in frames])) for fc in fcurves]
         quality = loop_quality(obj, fcurves, first, first + length)
+        quality.update(root_quality(obj, fcurves, first, first + length,
+                                    cm_per_unit=100.0 * context.scene.unit_settings.scale_length))
+        values, offset = make_loop(obj, fcurves, first, length, travel=self.travel)
         _remove_previous(source.name, "cycle")
         tag = {"source": source.name, "kind": "cycle", "behavior": beh["name"], "clip": k + 1,
-               "start": int(first), "end": int(first + length), "cycle_frames": figure,
-               "loop_pose_deg": round(quality["pose_deg"], 3), "loop_velocity_deg": round(quality["velocity_deg"], 3)}
+               "start": int(first), "end": int(first + length), "cycle_frames": figure, "fps": summary["fps"],
+               "travel": self.travel, "root_bone": quality["root_bone"],
+               "loop_pose_bone": quality["pose_bone"], "loop_velocity_bone": quality["velocity_bone"],
+               **{f"loop_{key}": round(quality[key], 3) for key in
+                  ("pose_deg", "velocity_deg", "root_cm", "root_velocity_cm", "travel_cm")}}
         action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['name']}", tag)
-        xs = frames - first + 1.0
-        for fc, ys in values:
-            ys = ys.copy()
-            ys[-1] = ys[0]                                 # close the loop exactly
+        xs = np.arange(1.0, length + 2.0)
+        for fc in fcurves:
             group = fc.group.name if fc.group else ""
             dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, group)
             dst.keyframe_points.add(len(xs))
-            dst.keyframe_points.foreach_set("co", np.column_stack([xs, ys]).ravel())
-            dst.modifiers.new('CYCLES')
+            dst.keyframe_points.foreach_set("co", np.column_stack([xs, values[fc]]).ravel())
+            mod = dst.modifiers.new('CYCLES')
+            if fc in offset:
+                mod.mode_before = mod.mode_after = 'REPEAT_OFFSET'
             dst.update()
         action.use_frame_range = True
         action.frame_start = 1
         action.frame_end = 1 + length
         action.use_cyclic = True
         self.report({'INFO'}, f"{beh['name']}: {cycle_note(beh, own, length, k + 1)}; "
-                              f"{seam_note(quality)}; in '{action.name}'")
+                              f"{seam_note(tag)}; in '{action.name}' (Play Cycle in the panel)")
+        return {'FINISHED'}
+
+
+def cycle_actions(source):
+    """``[(action, tag)]``: the cycles extracted from ``source`` (by its name)."""
+    out = []
+    for act in bpy.data.actions:
+        raw = act.get(output.CLIP_TAG)
+        if not raw:
+            continue
+        try:
+            tag = json.loads(raw)
+        except ValueError:
+            continue
+        if isinstance(tag, dict) and tag.get("kind") == "cycle" and tag.get("source") == source.name:
+            out.append((act, tag))
+    return out
+
+
+def _object_slot(action):
+    slots = getattr(action, "slots", None)
+    if not compat.SLOTTED_ACTIONS or slots is None:
+        return None
+    return next((s for s in slots if getattr(s, "target_id_type", "OBJECT") == "OBJECT"), None)
+
+
+def _tag_of(action):
+    try:
+        tag = json.loads(action.get(output.CLIP_TAG) or "null")
+    except ValueError:
+        return None
+    return tag if isinstance(tag, dict) else None
+
+
+class BSSEG_OT_play_cycle(bpy.types.Operator):
+    """Play an extracted cycle on the armature (it becomes the active action; Back to the source undoes that)"""
+    bl_idname = "bsseg.play_cycle"
+    bl_label = "Play Cycle"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    action: StringProperty(name="Cycle", description="The extracted cycle's action (empty: back to its source)")
+
+    @classmethod
+    def poll(cls, context):
+        obj = context.active_object
+        if obj is None or obj.type != 'ARMATURE' or obj.animation_data is None:
+            cls.poll_message_set("Select an armature")
+            return False
+        if obj.animation_data.use_tweak_mode:
+            cls.poll_message_set("Exit NLA tweak mode first")
+            return False
+        return True
+
+    def execute(self, context):
+        obj = context.active_object
+        if self.action:
+            act = bpy.data.actions.get(self.action)
+            tag = _tag_of(act) if act is not None else None
+            if tag is None or tag.get("kind") != "cycle":
+                self.report({'ERROR'}, f"'{self.action}' is not an extracted cycle")
+                return {'CANCELLED'}
+        else:
+            tag = _tag_of(obj.animation_data.action) if obj.animation_data.action else None
+            act = bpy.data.actions.get(tag.get("source", "")) if tag else None
+            if act is None:
+                self.report({'ERROR'}, "The active action is not an extracted cycle with its source in this file")
+                return {'CANCELLED'}
+        compat.assign_action(obj, act, _object_slot(act))
+        if self.action:
+            context.scene.frame_current = 1
+            if context.screen is not None and not context.screen.is_animation_playing:
+                bpy.ops.screen.animation_play()
+        self.report({'INFO'}, f"Playing '{act.name}'" if self.action else f"Back to '{act.name}'")
         return {'FINISHED'}
 
 
@@ -339,9 +372,15 @@ def cycle_note(beh, own, length, k):
             f"over the behaviour's {n} clips")
 
 
-def seam_note(quality):
-    return (f"loop seam: pose {quality['pose_deg']:.1f} deg ({quality['pose_bone'] or '-'}), "
-            f"velocity {quality['velocity_deg']:.1f} deg/frame ({quality['velocity_bone'] or '-'})")
+def seam_note(tag):
+    """How the source cycle closed (what the loop spreads over the cycle), from its tag."""
+    text = (f"loop seam: pose {tag['loop_pose_deg']:.1f} deg ({tag.get('loop_pose_bone') or '-'}), "
+            f"velocity {tag['loop_velocity_deg']:.1f} deg/frame ({tag.get('loop_velocity_bone') or '-'})")
+    if tag.get("root_bone"):
+        how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
+        text += (f"; root {tag['loop_root_cm']:.1f} cm, {tag['loop_root_velocity_cm']:.1f} cm/frame "
+                 f"(travel {tag['loop_travel_cm']:.0f} cm {how})")
+    return text
 
 
-classes = (BSSEG_OT_split_to_actions, BSSEG_OT_extract_cycle)
+classes = (BSSEG_OT_split_to_actions, BSSEG_OT_extract_cycle, BSSEG_OT_play_cycle)
