@@ -278,12 +278,10 @@ def rewrite(obj, scene, summary):
     source = find_source(obj, scene)
     # the user's names are the edited summary's own: carry_names must not rename them again;
     # the cuts are the markers' (the operators refuse while they were edited): the user's
-    # markers that are cuts stay the cuts' markers
+    # markers that are cuts stay the cuts' markers (write_output finds them)
     for b in summary["behaviors"]:
         b.pop("track", None)
-    adopted = summary.get("adopted_markers") or {}
-    adopt = {kind: {int(f): n for n, f in adopted.get(kind, [])} for kind in ("timeline", "pose")}
-    output.write_output(obj, scene, source, summary, regrouped_report(report, summary), keep_names=True, adopt=adopt)
+    output.write_output(obj, scene, source, summary, regrouped_report(report, summary), keep_names=True)
 
 
 def _active_clip(obj):

@@ -242,8 +242,14 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
 
     action = source.action
     problem = stored.summary_problem(action)
+    previous = load_summary(action)
     if not keep_names:
-        carry_names(summary, load_summary(action))
+        carry_names(summary, previous)
+    if adopt is None:           # a user's marker that was a cut's and sits at a cut again stays its marker
+        was = (previous or {}).get("adopted_markers") or {}
+        adopt = {kind: {int(m.frame): m.name for m in markers
+                        if [m.name, int(m.frame)] in was.get(kind, []) and int(m.frame) in summary["cuts"]}
+                 for kind, markers in (("timeline", scene.timeline_markers), ("pose", action.pose_markers))}
     active = getattr(obj, "bs_segment_clip_index", 0)
     # an action shared by rigs in several scenes: its one set of markers is rewritten in each
     scenes = [scene] + [sc for sc in ownership.scenes_with_markers(action) if sc != scene and compat.is_editable(sc)]
@@ -253,7 +259,6 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
     # the markers that are not ours: a marker added after this is a new cut (Update from Markers)
     summary["user_markers"] = {"timeline": [[m.name, int(m.frame)] for m in scene.timeline_markers],
                                "pose": [[m.name, int(m.frame)] for m in action.pose_markers]}
-    adopt = adopt or {}
     users_tl, users_pose = adopt.get("timeline") or {}, adopt.get("pose") or {}
     summary["adopted_markers"] = {
         "timeline": [[users_tl[f], int(f)] for f in summary["cuts"] if f in users_tl],

@@ -117,9 +117,13 @@ def test_a_marker_added_is_the_cuts_marker_once_with_its_name(segmented):
     assert scene.timeline_markers["user before"].frame == 60      # not a cut: it was there before
     names = _names(action)
     assert names[0] == "Behaviour 1" and names[2:] == ["Behaviour 2", "Behaviour 3", "Behaviour 1"]
-    # a second update finds the same cuts and writes nothing twice
+    # a second update finds the same cuts and writes nothing twice; nor does a merge
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
     _check_output_agrees(bpy, obj, action, want)
+    obj.bs_segment_clip_index = 2
+    assert bpy.ops.bsseg.merge_behaviors(other='1') == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, want)
+    assert [m.name for m in scene.timeline_markers if m.frame == new] == ["F_added"]
     # the user's marker moves the cut, and stays the user's: Clear leaves it
     scene.timeline_markers["F_added"].frame = new + 10
     assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
