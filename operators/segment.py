@@ -65,6 +65,16 @@ class _Progress:
         return False
 
 
+def redraw_everywhere(context):
+    """Ask every area of every window to redraw (the panels show a job's progress: they must
+    show its end at once, not when the mouse next passes over them)."""
+    wm = getattr(context, "window_manager", None)
+    for window in getattr(wm, "windows", ()):
+        screen = getattr(window, "screen", None)
+        for area in getattr(screen, "areas", ()):
+            area.tag_redraw()
+
+
 class ModalSegment:
     """The modal half of an operator that runs a :class:`SegmentJob` (Segment, Update from Markers)."""
 
@@ -102,6 +112,7 @@ class ModalSegment:
         if state == "running":
             self._progress(job.fraction)
             self._show(context, job.status())
+            redraw_everywhere(context)
             return {'RUNNING_MODAL'}
         self._end(context)
         if state == "done":
@@ -137,6 +148,7 @@ class ModalSegment:
             self._timer = None
         self._progress.__exit__(None, None, None)
         self._show(context, None)
+        redraw_everywhere(context)
 
 
 class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):

@@ -185,7 +185,7 @@ def test_modal_handler_escape_cancels_and_changes_nothing(fresh, truth_take, job
 
 class _FakeWindowManager:
     def __init__(self):
-        self.handlers, self.timers = [], []
+        self.handlers, self.timers, self.windows = [], [], []
 
     def event_timer_add(self, seconds, window=None):
         self.timers.append(seconds)
@@ -216,7 +216,6 @@ def test_invoke_with_a_window_runs_modal(fresh, truth_take, ext, idname):
     cls = getattr(bpy.types, f"BSSEG_OT_{idname}")
     assert "invoke" in cls.__dict__, f"{cls.__name__} has no invoke of its own"
     op = _FakeOperator(cls, None)
-    op.markers = 'AUTO'
     op._job_args = cls._job_args.__get__(op) if hasattr(cls, "_job_args") else None
     op.start_job = cls.start_job.__get__(op)
     op.execute = lambda context: pytest.fail("invoke with a window must not block")
@@ -247,3 +246,39 @@ def test_a_running_job_blocks_a_second_segment_and_is_shown(fresh, truth_take, j
     job.cancel()
     assert job_mod.running() == []
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+
+
+class _FakeArea:
+    """Records, at each redraw request, how many jobs were still running."""
+
+    def __init__(self, job_mod):
+        self.job_mod, self.redraws = job_mod, []
+
+    def tag_redraw(self):
+        self.redraws.append(len(self.job_mod.running()))
+
+
+@pytest.mark.parametrize("how", ["finished", "cancelled"])
+def test_every_area_redraws_the_moment_the_work_ends(fresh, truth_take, job_mod, ext, how):
+    """The panels show the progress: each area is asked to redraw when the job has ended
+    (finished or Esc), so no panel keeps "80% ... (Esc cancels)" and a greyed Segment."""
+    from types import SimpleNamespace
+    bpy = fresh
+    obj, _action = su.build_rig(bpy, truth_take[0])
+    cls = bpy.types.BSSEG_OT_segment_action
+    op = _FakeOperator(cls, None)
+    op.start_job = cls.start_job.__get__(op)
+    areas = [_FakeArea(job_mod) for _ in range(3)]
+    wm = _FakeWindowManager()
+    wm.windows = [SimpleNamespace(screen=SimpleNamespace(areas=areas[:2])), SimpleNamespace(screen=SimpleNamespace(areas=areas[2:]))]
+    context = SimpleNamespace(window=object(), window_manager=wm, scene=bpy.context.scene, active_object=obj,
+                              area=None, workspace=None)
+    assert cls.invoke(op, context, _event('LEFTMOUSE', 'PRESS')) == {'RUNNING_MODAL'}
+    event = _event('ESC', 'PRESS') if how == "cancelled" else _event('TIMER')
+    for _ in range(2000):
+        state = op.modal(context, event)
+        if state != {'RUNNING_MODAL'}:
+            break
+        time.sleep(0.01)
+    assert state == ({'CANCELLED'} if how == "cancelled" else {'FINISHED'})
+    assert all(a.redraws and a.redraws[-1] == 0 for a in areas), [a.redraws for a in areas]
