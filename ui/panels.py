@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from ..operators import output, stored
+from ..operators import clips as clip_ops, edit, output, stored
 from ..operators.job import running
 
 
@@ -31,7 +31,39 @@ def _active_action(context):
 
 
 def _fmt_cycle(frames, fps):
-    return f"{frames:.1f} fr ({frames / fps:.2f} s)" if frames else "no cycle"
+    """A cycle the way every part of the panel says it: seconds, then frames."""
+    return f"{frames / fps:.2f} s ({frames:.0f} frames)" if frames else "no cycle"
+
+
+def _cycle_seconds(frames, fps):
+    return f"{frames / fps:.2f} s" if frames else "-"
+
+
+#: Sidebar width (pixels at UI scale 1) from which the clip list also shows seconds and cycle.
+WIDE_LIST = 330
+
+
+class _WhyGreyed:
+    """Stands in for an operator class in its poll, to hear the poll message."""
+
+    def __init__(self):
+        self.message = None
+
+    def poll_message_set(self, message, *_args):
+        self.message = message
+
+
+def why_greyed(op_class, context):
+    """The reason ``op_class.poll`` gives for a greyed button, or None when it can run."""
+    why = _WhyGreyed()
+    return None if op_class.poll.__func__(why, context) else (why.message or "Not available here")
+
+
+def _region_width(context):
+    region = getattr(context, "region", None)
+    prefs = getattr(context, "preferences", None)
+    scale = (prefs.system.ui_scale if prefs is not None else 0.0) or 1.0
+    return (getattr(region, "width", 0) or 0) / scale
 
 
 def wrap_runs(text, width_chars):
@@ -62,13 +94,16 @@ class BSSEG_UL_clips(bpy.types.UIList):
     bl_idname = "BSSEG_UL_clips"
 
     def draw_item(self, context, layout, _data, item, _icon, _active_data, _active_prop, _index=0, _flt_flag=0):
-        split = layout.split(factor=0.36, align=True)
+        wide = _region_width(context) >= WIDE_LIST
+        split = layout.split(factor=0.4 if wide else 0.5, align=True)
         split.prop(item, "name", text="", emboss=False)
         row = split.row(align=True)
         row.alignment = 'RIGHT'
         row.label(text=f"{item.start}-{item.end}")
-        row.label(text=f"{item.seconds:.1f}s")
-        row.label(text=f"{item.cycle_frames:.0f}" if item.cycle_frames else "-")
+        if wide:                        # a narrow sidebar shows these under the list (active clip)
+            row.label(text=f"{item.seconds:.1f} s")
+            fps = (item.end - item.start + 1) / item.seconds if item.seconds else 0.0
+            row.label(text=_cycle_seconds(item.cycle_frames, fps) if fps else "-")
         solo = output.is_previewed(_data, item.number)
         op = row.operator("bsseg.preview_behavior", text="", icon='SOLO_ON' if solo else 'SOLO_OFF', emboss=False)
         op.number = item.number
@@ -127,42 +162,103 @@ class _BehaviorPanel:
                 layout.label(text=part, icon='ERROR')
             return
         if summary is None:
-            layout.label(text="Not segmented yet")
+            tag = clip_ops._tag_of(action) if action is not None else None
+            if tag is not None and tag.get("kind") == "cycle":
+                draw_cycle(layout, action, tag, playing=True)
+            else:
+                layout.label(text="Not segmented yet")
             return
         fps = float(summary["fps"])
         n_cuts, n_beh = len(summary["cuts"]), len(summary["behaviors"])
         layout.label(text=f"{n_beh} behaviour{'s' if n_beh != 1 else ''}, {n_cuts} cut{'s' if n_cuts != 1 else ''}, "
                           f"frames {summary['frame_start']}-{summary['frame_end']} at {fps:g} fps")
-        if getattr(obj, "bs_segment_clips", None) is not None and len(obj.bs_segment_clips):
-            layout.label(text="Clip: behaviour, frames, length, cycle")
+        clips = getattr(obj, "bs_segment_clips", None)
+        if clips is not None and len(clips):
+            wide = _region_width(context) >= WIDE_LIST
+            layout.label(text="Clips: behaviour, frames" + (", length, cycle" if wide else ""))
             layout.template_list("BSSEG_UL_clips", "", obj, "bs_segment_clips", obj, "bs_segment_clip_index",
-                                 rows=min(8, max(3, len(obj.bs_segment_clips))))
+                                 rows=min(8, max(3, len(clips))))
+            i = obj.bs_segment_clip_index
+            if 0 <= i < len(summary["segments"]):
+                seg = summary["segments"][i]
+                col = layout.column(align=True)
+                col.label(text=f"Clip {i + 1}: {seg.get('behavior_name') or '-'}")
+                col.label(text=f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s")
+                col.label(text=f"Cycle {_fmt_cycle(seg.get('cycle_frames'), fps)}")
         else:
             layout.label(text="Segment again to list the clips", icon='INFO')
-        row = layout.row(align=True)
-        row.operator("bsseg.update_from_markers", icon='MARKER_HLT')
-        row = layout.row(align=True)
-        row.operator("bsseg.merge_behaviors", icon='AUTOMERGE_ON')
-        row.operator("bsseg.split_behavior", icon='MOD_EDGESPLIT')
-        row = layout.row(align=True)
-        row.operator("bsseg.split_to_actions")
-        row.operator("bsseg.extract_cycle")
+        col = layout.column(align=True)
+        col.operator("bsseg.update_from_markers", icon='MARKER_HLT')
+        col.operator("bsseg.merge_behaviors", text="Merge Behaviours...", icon='AUTOMERGE_ON')
+        col.operator("bsseg.split_behavior", text="Split Off Clip", icon='MOD_EDGESPLIT')
+        for op_class, what in ((edit.BSSEG_OT_merge_behaviors, "Merge"), (edit.BSSEG_OT_split_behavior, "Split")):
+            why = why_greyed(op_class, context)
+            if why:
+                for k, part in enumerate(_wrap_words(f"{what}: {why}", chars_per_line(context))):
+                    layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
+        col = layout.column(align=True)
+        col.operator("bsseg.split_to_actions", icon='ACTION')
+        col.operator("bsseg.extract_cycle", text="Extract Cycle...", icon='FILE_REFRESH')
+        for act, tag in clip_ops.cycle_actions(action):
+            draw_cycle(layout, act, tag, playing=False)
 
         box = layout.box()
         head = box.row()
         head.label(text="Behavior String")
         head.operator("bsseg.copy_behavior_string", text="Copy", icon='COPYDOWN')
-        lines = wrap_runs(summary["behavior_string"], chars_per_line(context))
+        width = chars_per_line(context)
+        col = box.column(align=True)
+        for part in _wrap_words(f"Each letter is a group of alike poses ({summary['n_clusters']} groups), "
+                                "its number how many frames the motion stays in it: A660 is 660 frames "
+                                "of group A.", width):
+            col.label(text=part)
+        lines = wrap_runs(summary["behavior_string"], width)
         col = box.column(align=True)
         for line in lines[:MAX_STRING_LINES]:
             col.label(text=line)
         if len(lines) > MAX_STRING_LINES:
             col.label(text=f"... {len(lines) - MAX_STRING_LINES} more lines (Copy gives all)")
         col = box.column(align=True)
-        col.label(text=f"{summary['n_clusters']} cluster letters; the behaviours are spelled:")
+        col.label(text="Each behaviour: its letters, its cycle")
         for beh in summary["behaviors"]:
             words = ", ".join(beh.get("words") or ([beh["word"]] if beh.get("word") else [])) or "-"
-            col.label(text=f"{beh['name']}: {words}   cycle {_fmt_cycle(beh.get('cycle_frames'), fps)}")
+            col.label(text=f"{beh['name']}: {words}")
+            col.label(text=f"cycle {_fmt_cycle(beh.get('cycle_frames'), fps)}", icon='BLANK1')
+
+
+
+def draw_cycle(layout, action, tag, *, playing):
+    """An extracted cycle: what it is, how well it closed (stored with it), Play / Back."""
+    box = layout.box()
+    box.label(text=action.name, icon='FILE_REFRESH')
+    col = box.column(align=True)
+    length = int(tag.get("end", 0)) - int(tag.get("start", 0))
+    fps = float(tag.get("fps") or 0.0)
+    secs = f" ({length / fps:.2f} s)" if fps else ""
+    col.label(text=f"{tag.get('behavior', '?')}, clip {tag.get('clip', '?')}: {length} frames{secs}")
+    if "loop_pose_deg" in tag:
+        col.label(text=f"Seam: pose {tag['loop_pose_deg']:.1f} deg, {tag['loop_velocity_deg']:.1f} deg/frame")
+    if tag.get("root_bone"):
+        col.label(text=f"Root: {tag.get('loop_root_cm', 0.0):.1f} cm, "
+                       f"{tag.get('loop_root_velocity_cm', 0.0):.1f} cm/frame")
+        how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
+        col.label(text=f"Travel {tag.get('loop_travel_cm', 0.0):.0f} cm {how}")
+    if playing:
+        box.operator("bsseg.play_cycle", text=f"Back to {tag.get('source', '?')}", icon='LOOP_BACK').action = ""
+    else:
+        box.operator("bsseg.play_cycle", text="Play Cycle", icon='PLAY').action = action.name
+
+
+def _wrap_words(text, width):
+    """``text`` in lines of at most ``width`` characters, broken between words."""
+    lines, line = [], ""
+    for word in text.split():
+        if line and len(line) + 1 + len(word) > width:
+            lines.append(line)
+            line = word
+        else:
+            line = f"{line} {word}" if line else word
+    return lines + ([line] if line else [])
 
 
 def _panels(space, prefix):

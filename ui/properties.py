@@ -79,33 +79,36 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
         update=_on_analysis_fps,
     )
     cut_penalty: FloatProperty(
-        name="Cut Price",
-        description="What a cut must save before it is made, counted in how long a pose stays like itself "
-                    "on this action (Default preset); higher = fewer, longer clips. Two clips cheaper to "
-                    "describe together than this are also one behaviour",
+        name="Cut Threshold",
+        description="How much a cut must make the clips easier to tell apart before it is made, in half-lives "
+                    "(the time a pose of this action takes to become half as alike to itself; Default preset); "
+                    "higher = fewer, longer clips. Two clips that are told apart by less are one behaviour",
         default=float(_DEFAULTS.get("cut_penalty") or 2.6), min=0.001, soft_max=10.0, precision=2,
     )
     neighbor_share: FloatProperty(
-        name="Pose Radius",
-        description="How close two poses must be to count as neighbours, as the share of all pose pairs "
-                    "that are that close (the paper's d_c rule); larger = fewer, broader pose groups",
+        name="Close Pose Pairs",
+        description="The share of all pairs of poses that count as close, in percent: it sets how near two "
+                    "poses must be to be neighbours when the poses are grouped into letters; larger = fewer, "
+                    "broader pose groups",
         default=1.0, min=0.01, max=49.9, subtype='PERCENTAGE',
     )
     theta: FloatProperty(
-        name="Group Threshold",
-        description="How distinct a pose must be to start a pose group of its own (the paper's theta; "
-                    "the Paper preset only); lower = more groups",
+        name="New Group Threshold",
+        description="How the pose groups (the letters) are found: each pose's standout is its density times "
+                    "its distance to any denser pose, scaled 0 to 1; where the sorted standouts drop by more "
+                    "than this, the poses above start groups of their own (Paper preset only); lower = more groups",
         default=0.05, min=0.0001, max=0.9999, precision=4,
     )
     alpha: FloatProperty(
         name="Pose Weight",
-        description="How much the difference of the poses counts when comparing two frames (the paper's alpha)",
+        description="How much the difference of the poses counts when frames are grouped into pose groups "
+                    "(the letters)",
         default=1.0, min=0.001, soft_max=10.0,
     )
     beta: FloatProperty(
         name="Speed Weight",
-        description="How much the difference of the motion's speed counts when comparing two frames "
-                    "(the paper's beta)",
+        description="How much the difference of the motion's speed counts when frames are grouped into pose "
+                    "groups (the letters)",
         default=0.0, min=0.0, soft_max=10.0,
     )
     bones: StringProperty(
@@ -174,7 +177,8 @@ class BSSEG_PG_clip(bpy.types.PropertyGroup):
     start: IntProperty(name="Start", description="First frame of the clip")
     end: IntProperty(name="End", description="Last frame of the clip")
     seconds: FloatProperty(name="Seconds", description="Length of the clip in seconds")
-    cycle_frames: FloatProperty(name="Cycle", description="The clip's own cycle length in frames (0: no cycle)")
+    cycle_frames: FloatProperty(name="Cycle", description="The clip's own cycle length in frames (0: no cycle); "
+                                                          "the list shows it in seconds")
 
 
 classes = (BSSEG_PG_settings, BSSEG_PG_clip)

@@ -60,10 +60,11 @@ def test_settings_panel_offers_parameters_and_operators(fresh, ext):
     # every label a user reads is plain language, and every property says what it does
     props = bpy.context.scene.bs_segment.bl_rna.properties
     for name in ("preset", "n_cuts", "min_segment_seconds", "bones", "use_custom", "analysis_fps", "neighbor_share",
-                 "theta", "alpha", "beta"):
+                 "theta", "alpha", "beta", "cut_penalty"):
         label = props[name].name
         assert label.isascii() and "_" not in label and "d_c" not in label, label
-        assert len(props[name].description) > 30, name
+        assert not {"Price", "Radius"} & set(label.split()), label
+        assert len(props[name].description) > 30 and "the paper's" not in props[name].description, name
 
 
 def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fresh, ext):
@@ -77,15 +78,25 @@ def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fr
     assert lay.lists == [("BSSEG_UL_clips", len(summary["segments"]))]
     assert {"bsseg.update_from_markers", "bsseg.merge_behaviors", "bsseg.split_behavior",
             "bsseg.copy_behavior_string", "bsseg.extract_cycle"} <= set(lay.operators)
-    first = labels.index("Behavior String") + 1
-    last = next(i for i, l in enumerate(labels) if "cluster letters" in l)
+    head = labels.index("Behavior String") + 1
+    first = next(i for i in range(head, len(labels)) if re.fullmatch(r"(?:[A-Za-z]\d+)+", labels[i]))
+    # the box first says what the letters and numbers are
+    said = " ".join(labels[head:first])
+    assert "Each letter is a group of alike poses" in said and "frames" in said, said
+    last = labels.index("Each behaviour: its letters, its cycle")
     lines = labels[first:last]
     assert "".join(lines) == summary["behavior_string"]
     assert len(lines) > 1 and all(re.fullmatch(r"(?:[A-Za-z]\d+)+", line) for line in lines)   # no run broken
     assert f"{len(summary['behaviors'])} behaviours, {len(summary['cuts'])} cuts" in labels[0]
+    fps = summary["fps"]
     for beh in summary["behaviors"]:
         words = ", ".join(beh["words"])
-        assert any(l.startswith(f"{beh['name']}: {words}") for l in labels)
+        k = labels.index(f"{beh['name']}: {words}")
+        if beh["cycle_frames"]:          # the cycle says its unit, seconds first, as the clip list does
+            assert labels[k + 1] == f"cycle {beh['cycle_frames'] / fps:.2f} s ({beh['cycle_frames']:.0f} frames)"
+    # the active clip's length and cycle under the list, with their units
+    seg = summary["segments"][bpy.context.active_object.bs_segment_clip_index]
+    assert f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s" in labels
     # cluster letters appear only in the string box: no other label holds a behaviour letter
     assert not any(l.startswith(("A:", "B:", "C:")) for l in labels)
 
@@ -138,3 +149,46 @@ def test_the_cut_price_is_the_presets_until_expert_values_are_used(fresh, ext):
     _obj, action = su.build_rig(bpy, su.take(seed=1)[0])
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}            # a high price: fewer cuts than 3
     assert len(json.loads(action["bs_segment_summary"])["cuts"]) < 3
+
+
+def test_a_greyed_edit_button_says_why_in_the_panel(fresh, ext):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    obj.bs_segment_clip_index = 1                       # Behaviour 2's only clip: it cannot be split off
+    said = " ".join(_draw(ext, bpy.context, "draw_results").labels)
+    assert "Split: The selected clip is the only clip of Behaviour 2" in said, said
+    obj.bs_segment_clip_index = 0                       # Behaviour 1 has two clips: nothing to explain
+    assert "Split:" not in " ".join(_draw(ext, bpy.context, "draw_results").labels)
+    with pytest.raises(RuntimeError, match="only clip of Behaviour 2"):
+        obj.bs_segment_clip_index = 1
+        bpy.ops.bsseg.split_behavior()
+
+
+def test_the_merge_dialog_names_its_target_and_does_not_offer_it(fresh, ext):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0])
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    obj.bs_segment_clip_index = 1
+    props = bpy.ops.bsseg.merge_behaviors.get_rna_type().properties
+    assert props["into"].is_hidden
+    fake = type("Props", (), {"into": 0})()
+    items = ext.operators.edit._merge_items(fake, bpy.context)
+    assert [i[1] for i in items] == ["Behaviour 1", "Behaviour 3"]
+
+
+def test_an_extracted_cycle_is_shown_with_its_seam_and_can_be_played(fresh, ext):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0], root_travel=True)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert bpy.ops.bsseg.extract_cycle(travel='CARRY') == {'FINISHED'}
+    lay = _draw(ext, bpy.context, "draw_results")
+    assert "bsseg.play_cycle" in lay.operators
+    assert any(re.fullmatch(r"Seam: pose \d+\.\d deg, \d+\.\d deg/frame", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch(r"Root: \d+\.\d cm, \d+\.\d cm/frame", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch(r"Travel \d+ cm carried on", l) for l in lay.labels), lay.labels
+    cycle = next(a for a in bpy.data.actions if "bs_segment_clip" in a)
+    assert bpy.ops.bsseg.play_cycle(action=cycle.name) == {'FINISHED'}
+    lay = _draw(ext, bpy.context, "draw_results")          # the cycle is active: its figures and the way back
+    assert cycle.name in lay.labels and "bsseg.play_cycle" in lay.operators
+    assert any(l.startswith("Seam: pose") for l in lay.labels)
