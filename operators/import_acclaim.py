@@ -524,7 +524,7 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
         layout.label(text="Skeleton (.asf)")
         layout.prop(self, "asf_filepath", text="")
         layout.prop(self, "scale")
-        layout.prop(self, "rotation_mode", text="")
+        layout.prop(self, "rotation_mode")
         layout.prop(self, "skeleton_only")
         col = layout.column()
         col.enabled = not self.skeleton_only
