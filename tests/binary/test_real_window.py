@@ -76,9 +76,10 @@ def test_every_panel_draws_without_a_python_error(session):
 def test_segment_is_modal_in_a_window_and_esc_cancels(session):
     _r, log = session
     c = log["checks"]
-    assert c["modal_started"] == [["RUNNING_MODAL"]] * 3, c             # segment, cancel; segment; update
+    # segment, cancel; segment; update; the edit loop's three updates
+    assert c["modal_started"] == [["RUNNING_MODAL"]] * 6, c
     assert c["cancel_wrote_nothing"] and c["running_after_esc"] == 0, c
-    assert set(c["modal_seconds"]) == {"segment", "update"}, c
+    assert set(c["modal_seconds"]) == {"segment", "update", "update_delete", "update_add", "update_move"}, c
 
 
 def test_importer_frames_the_take_and_the_clip_list_works(session):
@@ -92,3 +93,71 @@ def test_importer_frames_the_take_and_the_clip_list_works(session):
     assert after[:-1] == before[:-1] and after[-1] != before[-1], c["updated_cuts"]   # the moved marker's cut
     assert c["renamed"][0] == "Walk", c["renamed"]
     assert c["undo_redo_cuts"] == [before, after], c["undo_redo_cuts"]      # Update from Markers: one undo step
+
+
+def _one_marker_per_cut(state):
+    """Each cut has exactly one timeline marker and one pose marker, of the same name."""
+    return all(len(t) == 1 and t == p for t, p in zip(state["timeline"], state["pose"])) and \
+        len(state["timeline"]) == len(state["cuts"])
+
+
+def test_the_panels_redraw_when_the_work_ends_or_is_cancelled(session):
+    _r, log = session
+    c = log["checks"]
+    assert c["redrawn_after_esc"], "no Segment panel drew after Esc without the mouse passing over it"
+    assert all(c["redrawn_after_end"].values()), c["redrawn_after_end"]
+
+
+def test_edit_loop_keeps_names_and_one_marker_per_cut(session):
+    _r, log = session
+    e = log["checks"]["edit"]
+    start = e["start"]
+    assert _one_marker_per_cut(start), start
+    seen = set(start["clips"])
+    # a deleted cut: the two clips are one, which keeps one of their names; every other clip keeps its own
+    cut, after = e["deleted"]
+    k = start["cuts"].index(cut) + 1                       # the clip that started at the deleted cut
+    assert after["cuts"] == [c for c in start["cuts"] if c != cut] and _one_marker_per_cut(after), after
+    assert after["clips"] in (start["clips"][:k] + start["clips"][k + 1:], start["clips"][:k - 1] + start["clips"][k:])
+    # an added marker (M): it is the new cut's only marker in the timeline, its name in the pose markers too
+    (name, frame), = e["added"][0]
+    after_add = e["added"][1]
+    assert frame in after_add["cuts"] and _one_marker_per_cut(after_add), after_add
+    assert after_add["timeline"][after_add["cuts"].index(frame)] == [name]
+    assert after_add["clips"][:1] + after_add["clips"][2:] == after["clips"]     # the first clip was cut in two
+    assert all(n in seen or n not in start["clips"] for n in after_add["clips"])
+    # moved: the cut follows the user's marker, still one marker
+    moved_to, after_move = e["moved"]
+    assert moved_to == frame + 10 and moved_to in after_move["cuts"] and frame not in after_move["cuts"]
+    assert _one_marker_per_cut(after_move) and after_move["timeline"][after_move["cuts"].index(moved_to)] == [name]
+    assert after_move["clips"] == after_add["clips"]
+    # merge Punch (renamed) into a behaviour with a default name: the user's name wins, the rest stay
+    into, names, result, merged = e["merged"]
+    assert result == ["FINISHED"] and _one_marker_per_cut(merged), merged
+    assert merged["clips"] == ["Punch" if n in (into, "Punch") else n for n in names]
+    # split: the split-off clip gets a name no behaviour had, the others keep theirs
+    i, before, result, split = e["split"]
+    assert result == ["FINISHED"] and _one_marker_per_cut(split)
+    new = split["clips"][i]
+    assert new not in before and new not in start["clips"] + after["clips"] + after_add["clips"]
+    assert split["clips"][:i] + split["clips"][i + 1:] == before[:i] + before[i + 1:]
+
+
+def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
+    _r, log = session
+    cycles = log["checks"]["cycles"]
+    assert log["drawn"].get("BSSEG_OT_extract_cycle.draw", 0) > 0 and log["drawn"].get("BSSEG_OT_merge_behaviors.draw", 0) > 0
+    for travel in ("IN_PLACE", "CARRY"):
+        got = cycles[travel]
+        assert got["result"] == ["FINISHED"], got
+        tag, steps = got["tag"], got["steps"]
+        assert tag["travel"] == travel and tag["root_bone"] and tag["loop_travel_cm"] > 20, tag
+        for what in ("root_cm", "rotation_deg"):        # no step across the seam beyond the largest inside a loop
+            assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps)
+        travel_m = (steps["travel_m"][0] ** 2 + steps["travel_m"][1] ** 2) ** 0.5
+        if travel == "IN_PLACE":
+            assert travel_m < 0.01, steps                # three loops, no travel
+        else:
+            assert abs(travel_m - 3 * tag["loop_travel_cm"] / 100) < 0.02, (steps, tag)
+    assert cycles["played"][0].startswith(cycles["IN_PLACE"]["tag"]["source"] + " cycle ")
+    assert cycles["back"] == cycles["IN_PLACE"]["tag"]["source"]

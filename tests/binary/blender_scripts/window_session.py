@@ -39,6 +39,7 @@ WATCHDOG_S = ARGS.timeout
 
 bpy.context.preferences.view.show_splash = False
 LOG = {"errors": [], "drawn": {}, "shots": {}, "steps": [], "reports": [], "checks": {}}
+DRAWS = []                  # (time, running jobs) of every draw of a Segment panel
 T0 = time.perf_counter()
 
 
@@ -76,6 +77,8 @@ def _wrap(cls, name):
 
     def call(self, args):
         LOG["drawn"][key] = LOG["drawn"].get(key, 0) + 1
+        if key.endswith("_segment.draw"):       # when the progress panels drew, and with how many jobs
+            DRAWS.append((time.perf_counter(), len(EXT.operators.job.running())))
         try:
             return orig(self, *args)
         except Exception:
@@ -105,6 +108,8 @@ for cls in EXT.ui.panels.classes:
     elif issubclass(cls, bpy.types.UIList):
         _wrap(cls, "draw_item")
 _wrap(bpy.types.BSSEG_OT_import_acclaim, "draw")
+_wrap(bpy.types.BSSEG_OT_merge_behaviors, "draw")
+_wrap(bpy.types.BSSEG_OT_extract_cycle, "draw")
 
 
 def window():
@@ -170,6 +175,13 @@ def jobs():
     return EXT.operators.job.running()
 
 
+def redrawn_since(t0):
+    """True when a Segment panel drew after the job's end: the last draw since ``t0`` saw no job
+    running (the session asks for no redraw meanwhile, and the mouse does not move)."""
+    since = [n for t, n in DRAWS if t > t0]
+    return bool(since) and since[-1] == 0
+
+
 def wait_modal(area, op_call, limit=600.0, name="modal"):
     """Start a modal operator in ``area`` and wait until its worker is done."""
     with override(area):
@@ -180,8 +192,73 @@ def wait_modal(area, op_call, limit=600.0, name="modal"):
         if time.perf_counter() - t0 > limit:
             raise RuntimeError(f"the modal operator did not finish in {limit} s")
         yield 0.25
-    yield 0.3                   # the operator's last timer event writes the output
+    yield 0.6                   # the operator's last timer event writes the output; the panels redraw
     LOG["checks"].setdefault("modal_seconds", {})[name] = round(time.perf_counter() - t0, 1)
+    LOG["checks"].setdefault("redrawn_after_end", {})[name] = redrawn_since(t0)
+
+
+def clip_names(obj):
+    return [c.name for c in obj.bs_segment_clips]
+
+
+def marker_state(obj, sc):
+    """Per cut: the timeline markers and the pose markers at its frame (name lists), and the
+    names of every behaviour, for the edit-loop checks."""
+    summary = summary_of(obj)
+    act = obj.animation_data.action
+    return {"cuts": summary["cuts"], "clips": clip_names(obj),
+            "timeline": [[m.name for m in sc.timeline_markers if m.frame == c] for c in summary["cuts"]],
+            "pose": [[m.name for m in act.pose_markers if m.frame == c] for c in summary["cuts"]],
+            "n_timeline": len(sc.timeline_markers), "n_pose": len(act.pose_markers)}
+
+
+def key(win, kind, x, y):
+    """A key press and release with the mouse at window pixel (x, y)."""
+    win.event_simulate(type='MOUSEMOVE', value='NOTHING', x=x, y=y)
+    win.event_simulate(type=kind, value='PRESS', x=x, y=y)
+    win.event_simulate(type=kind, value='RELEASE', x=x, y=y)
+
+
+def seam_steps(obj, act, root="root"):
+    """The largest step of the root's world position (cm) and of any bone's rotation (degrees)
+    between half frames across the loop's seams and inside the loops, over three loops."""
+    import math
+    from mathutils import Euler, Quaternion, Vector
+    tag = json.loads(act["bs_segment_clip"])
+    length = tag["end"] - tag["start"]
+    slot = act.slots[0] if hasattr(act, "slots") and len(act.slots) else None
+    if slot is not None and not hasattr(act, "fcurves"):
+        from bpy_extras import anim_utils
+        fcs = list(anim_utils.action_get_channelbag_for_slot(act, slot).fcurves)
+    else:
+        fcs = list(act.fcurves)
+    curves = {(fc.data_path, fc.array_index): fc for fc in fcs}
+    frames = [1.0 + 0.5 * i for i in range(6 * length + 1)]
+    seam = {i for i in range(len(frames) - 1) for t in (1.0 + length, 1.0 + 2 * length)
+            if frames[i] <= t <= frames[i + 1]}
+    axes = obj.matrix_world.to_3x3() @ obj.pose.bones[root].bone.matrix_local.to_3x3()
+    pos = [axes @ Vector([curves[(f'pose.bones["{root}"].location', i)].evaluate(f) for i in range(3)])
+           for f in frames]
+    out = {"length": length, "travel_m": list((pos[-1] - pos[0])[:]), "seam": {}, "inside": {}}
+    steps = {"root_cm": [100 * (pos[i + 1] - pos[i]).length for i in range(len(frames) - 1)]}
+    rot = []
+    for pb in obj.pose.bones:
+        path = f'pose.bones["{pb.name}"].rotation_euler'
+        idx = [curves.get((path, i)) for i in range(3)]
+        if any(idx):
+            qs = [Euler([fc.evaluate(f) if fc else 0.0 for fc in idx], pb.rotation_mode).to_quaternion()
+                  for f in frames]
+            rot.append([math.degrees(qs[i].rotation_difference(qs[i + 1]).angle) for i in range(len(frames) - 1)])
+    steps["rotation_deg"] = [max(col) for col in zip(*rot)] if rot else [0.0]
+    euler = [max(abs(curves[(f'pose.bones["{root}"].rotation_euler', i)].evaluate(frames[k + 1])
+                     - curves[(f'pose.bones["{root}"].rotation_euler', i)].evaluate(frames[k]))
+                 for i in range(3) if (f'pose.bones["{root}"].rotation_euler', i) in curves)
+             for k in range(len(frames) - 1)]
+    steps["root_euler_rad"] = euler
+    for k, v in steps.items():
+        out["seam"][k] = max(v[i] for i in seam)
+        out["inside"][k] = max(v[i] for i in range(len(v)) if i not in seam)
+    return out
 
 
 def session():
@@ -231,7 +308,9 @@ def session():
     with override(big):
         win.event_simulate(type='ESC', value='PRESS')
         win.event_simulate(type='ESC', value='RELEASE')
-    yield 1.0
+    t_esc = time.perf_counter()
+    yield 1.0                   # no redraw asked by the session: the panels must redraw by themselves
+    LOG["checks"]["redrawn_after_esc"] = redrawn_since(t_esc)
     LOG["checks"]["cancel_wrote_nothing"] = summary_of(obj) is None and "bs_segment_output" not in obj.keys()
     LOG["checks"]["running_after_esc"] = len(jobs())
     step("cancelled", nothing_written=LOG["checks"]["cancel_wrote_nothing"])
@@ -289,6 +368,103 @@ def session():
         bpy.ops.bsseg.preview_behavior(number=1)
         redraw()
         bpy.ops.bsseg.preview_behavior(number=1)
+    redraw()
+
+
+    # the edit loop, as an animator does it: names stay, one marker per cut
+    obj, sc = rig(), bpy.context.scene
+    edit = LOG["checks"].setdefault("edit", {})
+    main = region_of(big)
+    cx, cy = main.x + main.width // 2, main.y + main.height // 2
+    edit["start"] = marker_state(obj, sc)
+    # delete the second cut's timeline marker (select it, Delete in the NLA editor), Update
+    cut = summary_of(obj)["cuts"][1]
+    with override(big):
+        bpy.ops.marker.select_all(action='DESELECT')
+    next(m for m in sc.timeline_markers if m.frame == cut).select = True
+    with override(big):
+        bpy.ops.marker.delete()
+    yield 0.2
+    yield from wait_modal(big, lambda: bpy.ops.bsseg.update_from_markers('INVOKE_DEFAULT'), name="update_delete")
+    obj, sc = rig(), bpy.context.scene
+    edit["deleted"] = [cut, marker_state(obj, sc)]
+    # add a marker with M in the middle of the first clip, Update: it is that cut's only marker
+    first = obj.bs_segment_clips[0]
+    sc.frame_current = (first.start + first.end) // 2
+    before = {m.name for m in sc.timeline_markers}
+    key(win, 'M', cx, cy)
+    yield 0.5
+    added = [(m.name, m.frame) for m in sc.timeline_markers if m.name not in before]
+    yield from wait_modal(big, lambda: bpy.ops.bsseg.update_from_markers('INVOKE_DEFAULT'), name="update_add")
+    obj, sc = rig(), bpy.context.scene
+    edit["added"] = [added, marker_state(obj, sc)]
+    # move that marker 10 frames (marker.move, G's operator), Update: the cut follows, still one marker
+    if added:
+        with override(big):
+            bpy.ops.marker.select_all(action='DESELECT')
+        sc.timeline_markers[added[0][0]].select = True
+        with override(big):
+            bpy.ops.marker.move(frames=10)
+        yield 0.2
+        yield from wait_modal(big, lambda: bpy.ops.bsseg.update_from_markers('INVOKE_DEFAULT'), name="update_move")
+        obj, sc = rig(), bpy.context.scene
+        edit["moved"] = [sc.timeline_markers[added[0][0]].frame, marker_state(obj, sc)]
+    # rename a behaviour, merge another into it through the dialog (drawn, then confirmed), split one off
+    obj.bs_segment_clips[1].name = "Punch"
+    yield 0.2
+    names = clip_names(obj)
+    target = next(c for c in obj.bs_segment_clips if c.name not in ("Punch", names[0]))
+    obj.bs_segment_clip_index = list(obj.bs_segment_clips).index(target)
+    into_name = target.name
+    ui = region_of(big, 'UI')
+    with override(big, 'UI'):
+        bpy.ops.bsseg.merge_behaviors('INVOKE_DEFAULT')
+    yield 0.5
+    key(win, 'ESC', ui.x + ui.width // 2, ui.y + ui.height // 2)
+    yield 0.3
+    punch = next(c.number for c in obj.bs_segment_clips if c.name == "Punch")
+    with override(big, 'UI'):
+        merged = bpy.ops.bsseg.merge_behaviors(other=str(punch))
+    yield 0.3
+    edit["merged"] = [into_name, names, sorted(merged), marker_state(rig(), bpy.context.scene)]
+    obj = rig()
+    several = [i for i, c in enumerate(obj.bs_segment_clips)
+               if sum(d.number == c.number for d in obj.bs_segment_clips) > 1]
+    split_from = clip_names(obj)
+    if several:
+        obj.bs_segment_clip_index = several[-1]
+        with override(big, 'UI'):
+            done = bpy.ops.bsseg.split_behavior()
+        yield 0.3
+        edit["split"] = [several[-1], split_from, sorted(done), marker_state(rig(), bpy.context.scene)]
+    redraw()
+
+    # Extract Cycle on the take (its root travels): in place and carried on, the dialog drawn once
+    obj = rig()
+    with override(big, 'UI'):
+        bpy.ops.bsseg.extract_cycle('INVOKE_DEFAULT')
+    yield 0.5
+    key(win, 'ESC', ui.x + ui.width // 2, ui.y + ui.height // 2)
+    yield 0.3
+    cycles = LOG["checks"].setdefault("cycles", {})
+    for travel in ('IN_PLACE', 'CARRY'):
+        with override(big, 'UI'):
+            r = bpy.ops.bsseg.extract_cycle(travel=travel)
+        act = next((a for a in bpy.data.actions if "bs_segment_clip" in a
+                    and json.loads(a["bs_segment_clip"]).get("kind") == "cycle"), None)
+        cycles[travel] = {"result": sorted(r), "tag": json.loads(act["bs_segment_clip"]) if act else None,
+                          "steps": seam_steps(obj, act) if act else None}
+    with override(big, 'UI'):
+        bpy.ops.bsseg.play_cycle(action=act.name)
+    yield 1.0
+    cycles["played"] = [obj.animation_data.action.name, window().screen.is_animation_playing]
+    if ARGS.shots:
+        shot("cycle")
+    with override(big):
+        bpy.ops.screen.animation_cancel(restore_frame=True)
+    with override(big, 'UI'):
+        bpy.ops.bsseg.play_cycle()
+    cycles["back"] = obj.animation_data.action.name
     redraw()
 
     # the action editor with the pose markers and our sidebar
