@@ -27,7 +27,7 @@ sys.path.insert(0, str(REPO / "tests" / "binary"))
 from bsseg_binary_harness import EXT_MODULE, resolve_blender  # noqa: E402
 
 CMU = Path(os.environ.get("BSSEG_CMU86_DIR", REPO.parent / "shared" / "data" / "cmu86"))
-SHOTS = ("nla_editor", "action_editor", "clip_list", "progress", "import_dialog")
+SHOTS = ("nla_editor", "action_editor", "clip_list", "progress", "import_dialog", "cycle")
 
 
 def build_zip(out_dir):
@@ -109,7 +109,7 @@ def main(argv=None):
             print(f"screenshots: no {name}.png ({log['shots'].get(name)})", file=sys.stderr)
             continue
         small = shots / f"{name}-small.png"
-        width = args.width if name != "clip_list" else 10 ** 6       # the close-up stays at its size
+        width = args.width if name not in ("clip_list", "cycle") else 10 ** 6       # close-ups stay at their size
         convert(blender, [blender.inner(src), "-resize", f"{width}x>", "-strip", "-colors", "256",
                           f"PNG8:{blender.inner(small)}"])
         dst = out / f"screenshot-{name.replace('_', '-')}.png"

@@ -170,8 +170,9 @@ class _BehaviorPanel:
             return
         fps = float(summary["fps"])
         n_cuts, n_beh = len(summary["cuts"]), len(summary["behaviors"])
-        layout.label(text=f"{n_beh} behaviour{'s' if n_beh != 1 else ''}, {n_cuts} cut{'s' if n_cuts != 1 else ''}, "
-                          f"frames {summary['frame_start']}-{summary['frame_end']} at {fps:g} fps")
+        col = layout.column(align=True)
+        col.label(text=f"{n_beh} behaviour{'s' if n_beh != 1 else ''}, {n_cuts} cut{'s' if n_cuts != 1 else ''}")
+        col.label(text=f"Frames {summary['frame_start']}-{summary['frame_end']} at {fps:g} fps")
         clips = getattr(obj, "bs_segment_clips", None)
         if clips is not None and len(clips):
             wide = _region_width(context) >= WIDE_LIST

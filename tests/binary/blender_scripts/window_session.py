@@ -410,7 +410,7 @@ def session():
         obj, sc = rig(), bpy.context.scene
         edit["moved"] = [sc.timeline_markers[added[0][0]].frame, marker_state(obj, sc)]
     # rename a behaviour, merge another into it through the dialog (drawn, then confirmed), split one off
-    obj.bs_segment_clips[1].name = "Punch"
+    next(c for c in obj.bs_segment_clips if c.number != obj.bs_segment_clips[0].number).name = "Punch"
     yield 0.2
     names = clip_names(obj)
     target = next(c for c in obj.bs_segment_clips if c.name not in ("Punch", names[0]))
@@ -459,7 +459,8 @@ def session():
     yield 1.0
     cycles["played"] = [obj.animation_data.action.name, window().screen.is_animation_playing]
     if ARGS.shots:
-        shot("cycle")
+        ui = region_of(big, 'UI')
+        shot("cycle", crop=(ui.x, ui.y, ui.width, ui.height))
     with override(big):
         bpy.ops.screen.animation_cancel(restore_frame=True)
     with override(big, 'UI'):
