@@ -68,20 +68,31 @@ def _clip_keys(fc, lo, hi):
     return {k: v[order] for k, v in out.items()}
 
 
+def _tag_of(action):
+    """The action's tag (dict) when it is one of ours, else None."""
+    try:
+        tag = json.loads(action.get(output.CLIP_TAG) or "null")
+    except ValueError:
+        return None
+    return tag if isinstance(tag, dict) else None
+
+
+def tagged_actions(source_name, kind):
+    """``[(action, tag)]``: the actions of ``kind`` ("clip", "cycle") made from the action ``source_name``."""
+    out = []
+    for act in bpy.data.actions:
+        tag = _tag_of(act)
+        if tag is not None and tag.get("source") == source_name and tag.get("kind") == kind:
+            out.append((act, tag))
+    return out
+
+
 def _remove_previous(source_name, kind):
     removed = 0
-    for act in list(bpy.data.actions):
-        raw = act.get(output.CLIP_TAG)
-        if not raw:
-            continue
-        try:
-            tag = json.loads(raw)
-        except ValueError:
-            continue
-        if tag.get("source") == source_name and tag.get("kind") == kind and compat.is_editable(act):
-            if act.users - int(act.use_fake_user) == 0:
-                bpy.data.actions.remove(act)
-                removed += 1
+    for act, _tag in tagged_actions(source_name, kind):
+        if compat.is_editable(act) and act.users - int(act.use_fake_user) == 0:
+            bpy.data.actions.remove(act)
+            removed += 1
     return removed
 
 
@@ -290,19 +301,8 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
 
 
 def cycle_actions(source):
-    """``[(action, tag)]``: the cycles extracted from ``source`` (by its name)."""
-    out = []
-    for act in bpy.data.actions:
-        raw = act.get(output.CLIP_TAG)
-        if not raw:
-            continue
-        try:
-            tag = json.loads(raw)
-        except ValueError:
-            continue
-        if isinstance(tag, dict) and tag.get("kind") == "cycle" and tag.get("source") == source.name:
-            out.append((act, tag))
-    return out
+    """``[(action, tag)]``: the cycles extracted from ``source``."""
+    return tagged_actions(source.name, "cycle")
 
 
 def _object_slot(action):
@@ -310,14 +310,6 @@ def _object_slot(action):
     if not compat.SLOTTED_ACTIONS or slots is None:
         return None
     return next((s for s in slots if getattr(s, "target_id_type", "OBJECT") == "OBJECT"), None)
-
-
-def _tag_of(action):
-    try:
-        tag = json.loads(action.get(output.CLIP_TAG) or "null")
-    except ValueError:
-        return None
-    return tag if isinstance(tag, dict) else None
 
 
 class BSSEG_OT_play_cycle(bpy.types.Operator):
