@@ -68,7 +68,7 @@ def _clip_keys(fc, lo, hi):
     return {k: v[order] for k, v in out.items()}
 
 
-def _tag_of(action):
+def tag_of(action):
     """The action's tag (dict) when it is one of ours, else None."""
     try:
         tag = json.loads(action.get(output.CLIP_TAG) or "null")
@@ -81,7 +81,7 @@ def tagged_actions(source_name, kind):
     """``[(action, tag)]``: the actions of ``kind`` ("clip", "cycle") made from the action ``source_name``."""
     out = []
     for act in bpy.data.actions:
-        tag = _tag_of(act)
+        tag = tag_of(act)
         if tag is not None and tag.get("source") == source_name and tag.get("kind") == kind:
             out.append((act, tag))
     return out
@@ -335,12 +335,12 @@ class BSSEG_OT_play_cycle(bpy.types.Operator):
         obj = context.active_object
         if self.action:
             act = bpy.data.actions.get(self.action)
-            tag = _tag_of(act) if act is not None else None
+            tag = tag_of(act) if act is not None else None
             if tag is None or tag.get("kind") != "cycle":
                 self.report({'ERROR'}, f"'{self.action}' is not an extracted cycle")
                 return {'CANCELLED'}
         else:
-            tag = _tag_of(obj.animation_data.action) if obj.animation_data.action else None
+            tag = tag_of(obj.animation_data.action) if obj.animation_data.action else None
             act = bpy.data.actions.get(tag.get("source", "")) if tag else None
             if act is None:
                 self.report({'ERROR'}, "The active action is not an extracted cycle with its source in this file")

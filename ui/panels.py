@@ -162,7 +162,7 @@ class _BehaviorPanel:
                 layout.label(text=part, icon='ERROR')
             return
         if summary is None:
-            tag = clip_ops._tag_of(action) if action is not None else None
+            tag = clip_ops.tag_of(action) if action is not None else None
             if tag is not None and tag.get("kind") == "cycle":
                 draw_cycle(layout, action, tag, playing=True)
             else:

@@ -204,6 +204,13 @@ def test_merge_and_split_wait_for_update_when_markers_were_edited(segmented):
     assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
 
 
+def test_update_states_its_one_rule_in_its_tooltip(segmented):
+    bpy = segmented[0]
+    tip = bpy.ops.bsseg.update_from_markers.get_rna_type().description
+    assert "timeline and pose markers together" in tip and "moved or deleted in either" in tip, tip
+    assert "added at since in either is a cut" in tip and "only new clips are grouped" in tip, tip
+
+
 def test_update_from_pose_markers(segmented):
     bpy, obj, action = segmented
     cuts = _summary(action)["cuts"]
