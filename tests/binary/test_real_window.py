@@ -161,3 +161,10 @@ def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
             assert abs(travel_m - 3 * tag["loop_travel_cm"] / 100) < 0.02, (steps, tag)
     assert cycles["played"][0].startswith(cycles["IN_PLACE"]["tag"]["source"] + " cycle ")
     assert cycles["back"] == cycles["IN_PLACE"]["tag"]["source"]
+
+
+def test_nothing_is_cut_off_in_the_dope_sheet_sidebar_at_its_default_width(session):
+    _r, log = session
+    width, cut, tightest = log["checks"]["dopesheet_cut_off"]
+    assert width > 100 and cut == [], (width, cut, tightest)
+    assert len(tightest) == 3 and tightest[0][1] > 0.5, tightest       # the texts were measured

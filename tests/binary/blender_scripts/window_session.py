@@ -261,6 +261,89 @@ def seam_steps(obj, act, root="root"):
     return out
 
 
+class TextLayout:
+    """Stands in for a UILayout: keeps each text a panel puts in a row, with the share of the
+    row's width it gets (``split`` factors) and whether an icon takes room before it."""
+
+    def __init__(self, share=1.0, texts=None):
+        self.share, self.texts = share, texts if texts is not None else []
+        self.use_property_split = self.use_property_decorate = False
+        self.enabled, self.alignment = True, 'EXPAND'
+
+    def row(self, *a, **k):
+        return TextLayout(self.share, self.texts)
+
+    column = box = row
+
+    def split(self, factor=0.5, **_k):
+        outer = self
+
+        class Split(TextLayout):
+            first = [True]
+
+            def _part(self):
+                share = outer.share * (factor if self.first[0] else 1.0 - factor)
+                self.first[0] = False
+                return TextLayout(share, outer.texts)
+
+            def prop(self, *a, **k):
+                return self._part().prop(*a, **k)
+
+            def label(self, **k):
+                return self._part().label(**k)
+
+            def row(self, *a, **k):
+                return self._part()
+
+            column = row
+        return Split(self.share, self.texts)
+
+    def label(self, *, text="", icon='NONE', **_k):
+        self.texts.append((text, self.share, icon != 'NONE'))
+
+    def operator(self, idname, *, text=None, icon='NONE', **_k):
+        if text is None:
+            mod, name = idname.split(".")
+            text = getattr(getattr(bpy.ops, mod), name).get_rna_type().name
+        self.texts.append((text, self.share, icon != 'NONE'))
+        return type("Props", (), {})()
+
+    def prop(self, data, name, *, text=None, **_k):
+        if text is None:
+            text = data.bl_rna.properties[name].name
+        if text:
+            self.texts.append((text, self.share * (0.4 if self.use_property_split else 1.0), False))
+
+    def template_list(self, *_a, **_k):
+        pass
+
+    def separator(self, *a, **k):
+        pass
+
+
+def cut_off(area):
+    """The texts of the extension's panels and clip rows that do not fit the sidebar of
+    ``area`` as drawn now (Blender's UI font at the UI scale; margins and icons counted)."""
+    import blf
+    ui = region_of(area, 'UI')
+    scale = bpy.context.preferences.system.ui_scale
+    blf.size(0, 11 * scale)
+    texts = []
+    panel = type("PanelSelf", (), {})()
+    with override(area, 'UI'):
+        for which in ("draw_settings", "draw_results"):
+            panel.layout = TextLayout(texts=texts)
+            getattr(EXT.ui.panels._BehaviorPanel, which)(panel, bpy.context)
+        obj = bpy.context.active_object
+        ul = EXT.ui.panels.BSSEG_UL_clips
+        for item in obj.bs_segment_clips:
+            ul.draw_item(None, bpy.context, TextLayout(share=1.0, texts=texts), obj, item, 0, obj,
+                         "bs_segment_clip_index")
+    usable = ui.width - 40 * scale                    # panel and box margins
+    room = [(t, blf.dimensions(0, t)[0] / (share * usable - (20 * scale if icon else 0))) for t, share, icon in texts]
+    return ui.width, [t for t, r in room if r > 1.0], sorted(room, key=lambda p: -p[1])[:3]
+
+
 def session():
     yield 1.0
     win = window()
@@ -478,6 +561,7 @@ def session():
     with override(big):
         bpy.ops.action.view_all()
     redraw()
+    LOG["checks"]["dopesheet_cut_off"] = cut_off(big)       # the sidebar at its default width
     if ARGS.shots:
         shot("action_editor")
 
