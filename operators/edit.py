@@ -37,20 +37,37 @@ def _segmented(cls, context):
     return summary
 
 
+class _MarkerSet:
+    """One set of markers (the timeline's or the action's pose markers) as the last write left it."""
+
+    def __init__(self, markers, ours, adopted, before):
+        self.markers = markers
+        self.ours = ours                  # names of our markers (recorded)
+        self.adopted = adopted            # names of the user's markers that are cuts' markers
+        self.before = before              # (name, frame) of the user's markers at the last write
+        self.before_names = {n for n, _f in before} - adopted
+
+    def says_cut(self, m):
+        """True when marker ``m`` is a cut's marker: an adopted one wherever it is; else not a
+        marker of the user's where it was at the last write, and not one of the user's earlier
+        markers moved since (by its name), unless the name is also ours."""
+        if m.name in self.adopted:
+            return True
+        if (m.name, int(m.frame)) in self.before:
+            return False
+        return m.name in self.ours or m.name not in self.before_names
+
+
 def _marker_sets(obj, scene, summary):
-    """kind -> (markers, names that say a cut wherever the marker is, the user's markers at the last write)."""
+    """kind -> :class:`_MarkerSet` of the timeline and the pose markers."""
     rec = output.load_record(obj) or {}
     before = summary.get("user_markers") or {}
     adopted = summary.get("adopted_markers") or {}
     action = obj.animation_data.action
-    return {kind: (markers, {n for n, _f in rec.get(key, [])} | {n for n, _f in adopted.get(kind, [])},
-                   {(n, int(f)) for n, f in before.get(kind, [])})
+    return {kind: _MarkerSet(markers, {n for n, _f in rec.get(key, [])}, {n for n, _f in adopted.get(kind, [])},
+                             {(n, int(f)) for n, f in before.get(kind, [])})
             for kind, markers, key in (("timeline", scene.timeline_markers, "timeline_markers"),
                                        ("pose", action.pose_markers, "pose_markers"))}
-
-
-def _is_cut_marker(m, cut_names, before):
-    return m.name in cut_names or (m.name, int(m.frame)) not in before
 
 
 def marker_cuts(obj, scene, summary):
@@ -59,8 +76,8 @@ def marker_cuts(obj, scene, summary):
     in either set is gone; every frame a cut marker was moved to, or a marker was added at
     since the last write, in either set, is a cut (the user's markers from before are not)."""
     lo, hi = int(summary["frame_start"]), int(summary["frame_end"])
-    now = {kind: {int(m.frame) for m in markers if _is_cut_marker(m, names, before) and lo < int(m.frame) <= hi}
-           for kind, (markers, names, before) in _marker_sets(obj, scene, summary).items()}
+    now = {kind: {int(m.frame) for m in ms.markers if ms.says_cut(m) and lo < int(m.frame) <= hi}
+           for kind, ms in _marker_sets(obj, scene, summary).items()}
     cuts, tl, pose = set(summary["cuts"]), now["timeline"], now["pose"]
     return sorted((cuts & tl & pose) | (tl - cuts) | (pose - cuts))
 
@@ -79,11 +96,11 @@ def users_cut_markers(obj, scene, summary, frames):
     own = {"timeline": ownership.own_timeline_markers(scene, action), "pose": ownership.own_pose_markers(action)}
     wanted = set(frames)
     out = {}
-    for kind, (markers, names, before) in _marker_sets(obj, scene, summary).items():
+    for kind, ms in _marker_sets(obj, scene, summary).items():
         out[kind] = {}
-        for m in markers:
+        for m in ms.markers:
             f = int(m.frame)
-            if f in wanted and f not in out[kind] and m not in own[kind] and _is_cut_marker(m, names, before):
+            if f in wanted and f not in out[kind] and m not in own[kind] and ms.says_cut(m):
                 out[kind][f] = m.name
     return out
 

@@ -204,6 +204,23 @@ def test_merge_and_split_wait_for_update_when_markers_were_edited(segmented):
     assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}
 
 
+def test_the_users_earlier_markers_are_never_cuts_even_moved_or_named_like_ours(fresh, truth_take):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, truth_take[0])
+    scene = bpy.context.scene
+    scene.timeline_markers.new("user before", frame=60)
+    scene.timeline_markers.new("Behaviour 1", frame=90)               # the user's, named like ours
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    cuts = _summary(action)["cuts"]
+    obj.bs_segment_clip_index = 0
+    assert bpy.ops.bsseg.split_behavior() == {'FINISHED'}           # the markers say the stored cuts
+    scene.timeline_markers["user before"].frame = 70                  # moved: still not a cut
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    _check_output_agrees(bpy, obj, action, cuts)
+    assert {(m.name, m.frame) for m in scene.timeline_markers if m.frame in (70, 90)} == {
+        ("user before", 70), ("Behaviour 1", 90)}
+
+
 def test_update_states_its_one_rule_in_its_tooltip(segmented):
     bpy = segmented[0]
     tip = bpy.ops.bsseg.update_from_markers.get_rna_type().description
