@@ -241,3 +241,21 @@ def test_extract_cycle_dropdown_lists_behaviours_by_name(segmented, ext):
     got = clips_mod._behavior_items(None, bpy.context)
     assert got[0][0] == 'AUTO' and [g[1] for g in got[1:]] == [b["name"] for b in summary["behaviors"]]
     assert [g[0] for g in got[1:]] == [str(b["number"]) for b in summary["behaviors"]]
+
+
+def test_quaternion_channels_run_on_across_the_seam(fresh):
+    """A rig keyed in quaternions: every rotation channel, not only the pose, is continuous
+    across the seam (an Euler bone near gimbal lock may switch to the other angle set there)."""
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0], mode="quaternion", root_travel=True)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    summary = json.loads(action["bs_segment_summary"])
+    beh = next(b for b in summary["behaviors"] if b["cycle_frames"])
+    act, _tag, length = _extract(bpy, beh, 'IN_PLACE')
+    frames = np.arange(1.0, 1.0 + 3 * length + 0.5, 0.5)
+    seams = _seam_steps(frames, length)
+    for (path, i), fc in _curves_of(act).items():
+        if path.endswith("rotation_quaternion"):
+            steps = list(np.abs(np.diff([fc.evaluate(f) for f in frames])))
+            ok, why = _no_jump(steps, seams)
+            assert ok, (path, i, why)
