@@ -76,7 +76,7 @@ def _bones(name, v):
 PARAMETERS = {
     "rotation": (_choice(ROTATIONS), "pose representation: euler (paper, raw angles), unwrap, expmap"),
     "analysis_fps": (_num(1.0, 1000.0, none_ok=True), "analyse at this rate (None: the source rate)"),
-    "alpha": (_num(0.0, 1e6, lo_open=True), "weight of the pose distance (Eq. 2)"),
+    "alpha": (_num(1e-6, 1e6), "weight of the pose distance (Eq. 2)"),
     "beta": (_num(0.0, 1e6), "weight of the speed difference (Eq. 2)"),
     "neighbor_share": (_num(0.0, 0.5, lo_open=True, hi_open=True), "d_c: average share of points within d_c"),
     "min_neighbors": (_num(0.0), "d_c: at least this many neighbours on average, whatever the share (short takes)"),
@@ -86,7 +86,7 @@ PARAMETERS = {
     "min_delta": (_num(0.0, lo_open=True), "delta rule: a centre is this many d_c from every denser point"),
     "min_density": (_num(0.0, 1.0), "delta rule: a centre's density is at least this share of the largest"),
     "max_centers": (_num(1, 52, integer=True), "at most this many clusters (letters)"),
-    "min_cluster_seconds": (_num(0.0), "a cluster holding less time than this loses its centre (0: keep all)"),
+    "min_cluster_seconds": (_num(0.0, 3600.0), "a cluster holding less time than this loses its centre (0: keep all)"),
     "min_word_count": (_num(1, integer=True), "a word seen fewer times is a transition"),
     "analysis": (_choice(("paper", "kernel")),
                  "how cuts are found: paper (Section IV.B: where a key word's stretch ends) or kernel "
