@@ -12,12 +12,14 @@ from __future__ import annotations
 
 import math
 import os
+import re
 
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
 from ..motion import Joint, Motion, check_fps
-from ._text import is_number, read_lines
+from . import _text
+from ._text import _read_bounded, is_number, read_file, read_lines
 from .asf import Skeleton, read_asf
 
 __all__ = ["read_amc", "CMU_FPS"]
@@ -70,6 +72,13 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     MotionFileError
         Naming the file and line: truncated frame, missing or extra values, text where a
         number belongs, an empty file, a bone the skeleton does not have.
+
+    Notes
+    -----
+    A well-formed file is read in one pass of numpy over its bytes (:func:`_read_fast`);
+    anything unusual (comments or blank lines between frames, bones out of order from one
+    frame to the next, non-ASCII text, any error) is read line by line, which gives the
+    answer or the error with its line.
     """
     path = os.fspath(path)
     try:
@@ -77,9 +86,161 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     except MotionError as exc:
         raise MotionFileError(path, str(exc)) from None
     skel = read_asf(asf) if asf is not None and not isinstance(asf, Skeleton) else asf
-    lines = read_lines(path)
     radians = skel is not None and skel.angle_unit == "rad"
     layout = _layout_from_skeleton(skel) if skel is not None else None
+    data = read_file(path, lambda fh: _read_bounded(fh, path))
+    got = _read_fast(path, data, layout, radians)
+    del data
+    if got is None:
+        got = _read_lines(path, layout, radians, skel)
+    values, first_frame, layout, radians = got
+    channels, joints = _joints_for(layout)
+    if radians:
+        for j in joints:
+            if j.kind == "euler":
+                values[:, list(j.channels)] = np.degrees(values[:, list(j.channels)])
+    return Motion(values=values, channels=channels, joints=joints, fps=fps,
+                  frame_start=first_frame, source=os.path.basename(path),
+                  meta={"format": "amc", "skeleton": skel.source if skel is not None else None})
+
+
+def _header_radians(line, radians):
+    """The angle unit after a ``:`` header line (``:RADIANS``, ``:DEGREES``; others keep it)."""
+    key = line[1:].split()[0].upper() if len(line) > 1 else ""
+    return True if key == "RADIANS" else False if key == "DEGREES" else radians
+
+
+#: a frame-number line: ASCII digits alone on the line
+_FRAME_LINE = re.compile(rb"^[ \t]*[0-9]+[ \t]*$", re.M)
+#: bytes of a file the fast reader takes: printable ASCII, tab, newline (CR only before LF)
+_PLAIN = bytes(range(32, 127)) + b"\t\n\r"
+#: bytes of the values once the bone names are blanked: decimal numbers and white space
+_NUMBER_TEXT = b"0123456789.+-eE \t\n"
+#: longest frame number the fast reader takes, in digits
+_FRAME_DIGITS = 12
+
+
+def _read_fast(path, data, layout, radians):
+    """``(values, first frame, layout, radians)`` of a well-formed AMC file's bytes, or None.
+
+    The checks make sure the line-by-line reader would read the same values without an
+    error: plain ASCII, a header of comments and ``:`` keywords, then frames whose lines
+    hold exactly the first frame's bones in the same order (each name the first word of
+    its line, each line its value count, the skeleton's bones when there is one),
+    consecutive frame numbers, decimal numbers only (no ``nan``/``inf``), no over-long
+    line. Then every number is parsed by one numpy call.
+    """
+    if data.translate(None, _PLAIN):
+        return None
+    if b"\r" in data:
+        if data.count(b"\r") != data.count(b"\r\n"):
+            return None
+        data = data.replace(b"\r\n", b"\n")
+    first = _FRAME_LINE.search(data)
+    if first is None:
+        return None
+    for raw in data[:first.start()].decode("ascii").split("\n"):
+        line = raw.strip()
+        if len(raw) > _text.MAX_LINE_CHARS:
+            return None
+        if line.startswith(":"):
+            radians = _header_radians(line, radians)
+        elif line and not line.startswith("#"):
+            return None
+    body = data[first.start():]
+    del data
+    order = _first_frame(body)                       # [(bone, value count)] as the file lists them
+    if not order:
+        return None
+    if layout is None:
+        try:
+            layout = [(b, tuple(_guess_dofs(path, b, k))) for b, k in order]
+        except MotionFileError:
+            return None
+    elif sorted(order) != sorted((b, len(d)) for b, d in layout):
+        return None
+    per_frame = np.array([1] + [1 + k for _, k in order], dtype=np.int64)   # words per line
+    pad = (b"" if body.endswith(b"\n") else b"\n") + b" " * (_FRAME_DIGITS + 8)
+    buf = bytearray(1 + len(body) + len(pad))
+    buf[0] = 10
+    buf[1:1 + len(body)] = body
+    buf[1 + len(body):] = pad
+    del body
+    b = np.frombuffer(buf, dtype=np.uint8)
+    nl = np.flatnonzero(b == 10)
+    n_lines = nl.size - 1
+    if n_lines % per_frame.size or int(np.diff(nl).max()) - 1 > _text.MAX_LINE_CHARS:
+        return None
+    n = n_lines // per_frame.size
+    word = b > 32
+    starts = np.flatnonzero(np.greater(word[1:], word[:-1])) + 1  # where each word begins
+    del word
+    first_word = np.searchsorted(starts, nl)
+    if not np.array_equal(np.diff(first_word), np.tile(per_frame, n)):
+        return None
+    heads = starts[first_word[:-1]].reshape(n, per_frame.size)  # each line's first word
+    del starts, first_word, nl
+    digits = b[heads[:, 0, None] + np.arange(_FRAME_DIGITS + 1)]
+    ends = np.argmin((digits >= 48) & (digits <= 57), axis=1)   # first non-digit
+    if not (ends > 0).all() or not (digits[np.arange(n), ends] < 33).all():
+        return None
+    # 8 bytes at any offset as one little-endian integer: a name is checked and blanked
+    # 8 characters at a time (a bone's lines are a frame apart: the writes never overlap)
+    words = np.ndarray((len(buf) - 7,), dtype="<u8", buffer=buf, strides=(1,))
+    for j, (bone, _k) in enumerate(order, start=1):
+        name = bone.encode("ascii")
+        if not (b[heads[:, j] + len(name)] < 33).all():
+            return None
+        for at in range(0, len(name), 8):
+            part = name[at:at + 8]
+            mask = np.uint64((1 << (8 * len(part))) - 1)
+            got = words[heads[:, j] + at]
+            if not ((got & mask) == np.uint64(int.from_bytes(part, "little"))).all():
+                return None
+            words[heads[:, j] + at] = (got & ~mask) | (np.uint64(0x2020202020202020) & mask)
+    del b, heads, words
+    text = bytes(buf)
+    del buf
+    if text.translate(None, _NUMBER_TEXT):
+        return None
+    try:
+        numbers = np.array(text.split(), dtype=np.float64)
+    except ValueError:
+        return None
+    del text
+    numbers = numbers.reshape(n, -1)
+    frames = numbers[:, 0]
+    if not (np.isfinite(numbers).all() and np.array_equal(frames, frames[0] + np.arange(n))):
+        return None
+    col, where = 1, {}
+    for bone, k in order:
+        where[bone] = range(col, col + k)
+        col += k
+    columns = [c for bone, _d in layout for c in where[bone]]
+    return numbers[:, columns], int(frames[0]), layout, radians
+
+
+def _first_frame(body):
+    """``[(bone, value count)]`` of the first frame of ``body`` (which starts at its number
+    line), or None when a line of it is blank or a bone comes twice."""
+    order, seen = [], set()
+    pos = body.find(b"\n") + 1
+    while 0 < pos < len(body):
+        end = body.find(b"\n", pos)
+        words = body[pos:end if end >= 0 else len(body)].split()
+        if len(words) == 1 and words[0].isdigit():
+            break
+        if not words or words[0] in seen:
+            return None
+        seen.add(words[0])
+        order.append((words[0].decode("ascii"), len(words) - 1))
+        pos = end + 1 if end >= 0 else len(body)
+    return order
+
+
+def _read_lines(path, layout, radians, skel):
+    """The line-by-line reader: ``(values, first frame, layout, radians)`` or the error at its line."""
+    lines = read_lines(path)
     counts = {b: len(d) for b, d in layout} if layout else None
     index = {b: i for i, (b, _) in enumerate(layout)} if layout else None
 
@@ -103,14 +264,12 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
         if not line or line.startswith("#"):
             continue
         if line.startswith(":"):
-            key = line[1:].split()[0].upper() if len(line) > 1 else ""
-            if key == "RADIANS":
-                radians = True
-            elif key == "DEGREES":
-                radians = False
+            radians = _header_radians(line, radians)
             continue
         tokens = line.split()
         if len(tokens) == 1 and tokens[0].isdigit():
+            if not tokens[0].isascii():      # '³' is a digit to isdigit(), not to int()
+                raise MotionFileError(path, f"{tokens[0]!r} is not a frame number (digits 0-9)", lineno)
             if layout is None and frame_numbers:
                 # first frame ends: fix the layout from it
                 layout = [(b, tuple(_guess_dofs(path, b, n))) for b, n in first_layout]
@@ -164,14 +323,7 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     if not layout:
         raise MotionFileError(path, "frames hold no bone values")
     values = np.array([np.concatenate([np.asarray(v, dtype=float) for v in f]) if f else [] for f in frames])
-    channels, joints = _joints_for(layout)
-    if radians:
-        for j in joints:
-            if j.kind == "euler":
-                values[:, list(j.channels)] = np.degrees(values[:, list(j.channels)])
-    return Motion(values=values, channels=channels, joints=joints, fps=fps,
-                  frame_start=frame_numbers[0], source=os.path.basename(path),
-                  meta={"format": "amc", "skeleton": skel.source if skel is not None else None})
+    return values, frame_numbers[0], layout, radians
 
 
 def _guess_dofs(path, bone, n):

@@ -130,6 +130,8 @@ def read_asf(path) -> Skeleton:
             if len(tokens) != 2:
                 raise MotionFileError(path, f"bad units line {line!r}", lineno)
             units[head] = tokens[1] if head == "angle" else _floats(path, lineno, tokens[1:], 1)[0]
+            if head == "length" and not units[head] > 0:  # file units -> inches: a divisor
+                raise MotionFileError(path, f":units length must be a positive number, got {tokens[1]}", lineno)
         elif section == "root":
             if head == "order":
                 order = tuple(t.upper() for t in tokens[1:])
@@ -161,8 +163,10 @@ def read_asf(path) -> Skeleton:
                 current.name = tokens[1]
             elif head == "direction":
                 current.direction = np.array(_floats(path, lineno, tokens[1:], 3))
-            elif head == "length":
+            elif head == "length":  # 0 is a joint without extent (the importer draws a 1 mm bone)
                 current.length = _floats(path, lineno, tokens[1:], 1)[0]
+                if current.length < 0:
+                    raise MotionFileError(path, f"bone length must be 0 or more, got {tokens[1]}", lineno)
             elif head == "axis":
                 if len(tokens) != 5:
                     raise MotionFileError(path, "axis needs three angles and an order", lineno)

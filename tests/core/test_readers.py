@@ -118,6 +118,7 @@ def test_radians_are_converted(tmp_path, files):
     (lambda t: t.replace("knee 20", "elbow 20"), "unknown bone 'elbow'", 11),
     (lambda t: t.replace("\r\n3\r\n", "\r\n5\r\n"), "frame 5 follows frame 2", 12),
     (lambda t: "", "empty file", None),
+    (lambda t: t.replace("\r\n3\r\n", "\r\n\u00b3\r\n"), "'\u00b3' is not a frame number (digits 0-9)", 12),
 ])
 def test_malformed_amc(tmp_path, files, edit, message, line):
     bad = tmp_path / "bad.amc"
@@ -245,3 +246,113 @@ def test_amc_values_for_a_bone_without_dofs(tmp_path, files):
     bad.write_bytes(amc_text().replace("knee 10\r\n", "knee 10\r\nhand 1\r\n").encode())
     with pytest.raises(MotionFileError, match="'hand' has no dof"):
         read_amc(bad, asf=files[0])
+
+
+# -- the one-pass reader (amc._read_fast) against the line-by-line one (amc._read_lines) --------
+
+def _both_readers(path, asf, monkeypatch):
+    """What read_amc gives (values or the error text), with the one-pass reader and without it."""
+    from bs_segment.io import amc
+
+    def outcome():
+        try:
+            m = read_amc(path, asf=asf)
+        except MotionFileError as exc:
+            return str(exc)
+        return m.values.tolist(), m.channels, m.frame_start
+    fast = outcome()
+    with monkeypatch.context() as mp:
+        mp.setattr(amc, "_read_fast", lambda *args: None)
+        slow = outcome()
+    return fast, slow
+
+
+def test_one_pass_reader_reads_a_plain_file(files, monkeypatch):
+    from bs_segment.io import amc
+    expected = read_amc(files[1], asf=files[0])
+    monkeypatch.setattr(amc, "_read_lines", lambda *args: pytest.fail("the plain file went line by line"))
+    for asf in (files[0], None):
+        m = read_amc(files[1], asf=asf)
+        assert m.values.tolist() == expected.values.tolist() and m.frame_start == 1
+
+
+@pytest.mark.parametrize("edit", [
+    lambda t: t,
+    lambda t: t.replace("\r\n", "\n"),                                  # LF
+    lambda t: t.replace("\r\n", "\n").rstrip("\n"),                     # no newline at the end
+    lambda t: t.replace("hip 2 4 6", "  hip\t2   4 6  "),                # spaces and tabs
+    lambda t: t.replace("\r\n1\r\n", "\r\n0041\r\n").replace("\r\n2\r\n", "\r\n42\r\n").replace("\r\n3\r\n", "\r\n43\r\n"),
+    lambda t: t.replace("hip 2 4 6", "hip 2e0 +4.0 6.").replace("knee 30", "knee -.3E2"),
+    lambda t: t.replace(":DEGREES", ":RADIANS"),
+    lambda t: t.replace(":DEGREES", "# a comment\r\n\r\n:DEGREES"),
+    lambda t: t.replace("knee 20\r\n", "knee 20\r\n# between frames\r\n"),  # comment in the frames
+    lambda t: t.replace("knee 20\r\n", "knee 20\r\n\r\n"),                 # blank line in the frames
+    lambda t: t.replace("hip 2 4 6\r\nknee 20", "knee 20\r\nhip 2 4 6"),   # bones in another order
+    lambda t: t.replace("root 1 2 1", "hip 1 2 3\r\nroot 1 2 1").replace("hip 1 2 3\r\nknee 10", "knee 10"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 4\r\n6"),                    # a line break moved
+    lambda t: t.replace("hip 2 4 6\r\nknee 20", "hip 2 4\r\n6 knee 20"),
+    lambda t: t.replace("hip 2 4 6\r\nknee 20", "hip 2 4 6 knee\r\n20"),
+    lambda t: t.replace("hip 2 4 6", "hip2 4 6 1"),
+    lambda t: t.replace("hip 2 4 6", "hi p 2 4 6"),
+    lambda t: t.replace("hip 2 4 6", "hipx 2 4 6"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 4 6\x0c"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 4\x0c6"),                    # a form feed ends a line
+    lambda t: t.replace("hip 2 4 6", "hip 2 4\r6"),                      # so does a lone CR
+    lambda t: t.replace("hip 2 4 6", "hip 2 4\u00a06"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 1_0 6"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 0x1 6"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 nan 6"),
+    lambda t: t.replace("hip 2 4 6", "hip 2 4 6;"),
+    lambda t: t.replace("\r\n2\r\n", "\r\n+2\r\n"),
+    lambda t: t.replace("\r\n2\r\n", "\r\n2.0\r\n"),
+    lambda t: t.replace("\r\n2\r\n", "\r\n\u00b2\r\n"),                  # superscript two
+    lambda t: t.replace("\r\n3\r\n", "\r\n3 \r\n4\r\n"),
+    lambda t: t.replace("\r\n1\r\n", "\r\n1\r\nroot 1 2 3 4 5 6\r\n", 1),  # a bone twice
+    lambda t: t.replace("knee 10\r\n", ""),
+    lambda t: t + "4\r\n",
+    lambda t: t.replace(":FULLY-SPECIFIED", "root 1 2 3 4 5 6"),
+], ids=lambda e: "")
+def test_one_pass_and_line_readers_agree(tmp_path, files, monkeypatch, edit):
+    p = tmp_path / "e_01.amc"
+    p.write_bytes(edit(amc_text()).encode())
+    for asf in (files[0], None):
+        fast, slow = _both_readers(p, asf, monkeypatch)
+        assert fast == slow
+
+
+def test_one_pass_and_line_readers_agree_on_random_damage(tmp_path, files, monkeypatch):
+    """300 seeded one-byte edits (changed, inserted, deleted) of a valid file: the same
+    values or the same error, with the skeleton and without."""
+    rng = np.random.default_rng(7)
+    good = amc_text(6).encode()
+    alphabet = b"0123456789 .-+eE\r\n\txhiprootkne#:\xc2\xb3"
+    p = tmp_path / "f_01.amc"
+    for _ in range(300):
+        data = bytearray(good)
+        at = int(rng.integers(len(data)))
+        how = rng.integers(3)
+        byte = alphabet[int(rng.integers(len(alphabet)))]
+        if how == 0:
+            data[at] = byte
+        elif how == 1:
+            data.insert(at, byte)
+        else:
+            del data[at]
+        p.write_bytes(bytes(data))
+        for asf in (files[0], None):
+            fast, slow = _both_readers(p, asf, monkeypatch)
+            assert fast == slow, bytes(data)
+
+
+def test_asf_units_length_must_be_positive_and_bone_length_not_negative(tmp_path):
+    p = tmp_path / "u.asf"
+    p.write_text(ASF.replace("  length 0.45", "  length 0"))
+    with pytest.raises(MotionFileError, match=":units length must be a positive number, got 0") as err:
+        read_asf(p)
+    assert err.value.line == 6
+    p.write_text(ASF.replace("length 5", "length -5"))
+    with pytest.raises(MotionFileError, match="bone length must be 0 or more, got -5") as err:
+        read_asf(p)
+    assert err.value.line == 18
+    p.write_text(ASF.replace("length 5", "length 0"))     # a joint without extent is legal
+    assert read_asf(p).bones["hip"].length == 0.0
