@@ -96,39 +96,56 @@ def _bone_frame_in_axis(u):
     return np.column_stack([x, u, z])
 
 
-def _euler_xyz(r):
-    """Blender 'XYZ' Euler angles (n, 3) in radians of rotations ``r`` (n, 3, 3) = Rz Ry Rx,
-    made continuous along the first axis (each frame picks, of the two equivalent solutions
-    and their 2 pi turns, the one nearest the previous frame)."""
-    a = np.arctan2(r[:, 2, 1], r[:, 2, 2])
-    b = np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0]))
-    c = np.arctan2(r[:, 1, 0], r[:, 0, 0])
-    first = np.stack([a, b, c], axis=1)
-    second = np.stack([a + math.pi, math.pi - b, c + math.pi], axis=1)
-    return first, second
+def _quat_mul(a, b):
+    """Hamilton products ``a b`` of quaternions given as ``(w, x, y, z)`` tuples of arrays
+    (broadcast): the rotation ``b`` then ``a`` (as the matrix product ``A @ B``)."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw)
 
 
-def _continuous_euler(per_bone):
-    """Continuity for a stack (n, k, 3, 3) of k bones' rotation tracks: (n, k, 3) radians."""
-    n, k = per_bone.shape[:2]
-    first, second = _euler_xyz(per_bone.reshape(n * k, 3, 3))
-    first, second = first.reshape(n, k, 3), second.reshape(n, k, 3)
-    out = np.empty((n, k, 3))
-    out[0] = first[0]
+def _euler_xyz(q):
+    """Blender 'XYZ' Euler angles ``(x, y, z)`` in radians of unit quaternions ``q = (w, x, y,
+    z)`` (a tuple of arrays): ``R = Rz Ry Rx`` read from the rotation matrix's entries."""
+    w, x, y, z = q
+    r00, r10, r20 = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y)
+    r21, r22 = 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)
+    return np.arctan2(r21, r22), np.arctan2(-r20, np.hypot(r00, r10)), np.arctan2(r10, r00)
+
+
+def _continuous_euler(q):
+    """XYZ Euler angles ``(x, y, z)``, each (n, k) radians, of k bones' rotation tracks ``q``
+    (a ``(w, x, y, z)`` tuple of (n, k) arrays), continuous along the frames.
+
+    Every rotation has two solutions, ``(a, b, c)`` and ``(a + pi, pi - b, c + pi)``. Each frame
+    takes the one nearer the previous frame's (each angle by its nearest turn), then every
+    angle is unwrapped. Staying on the same solution costs the same from either (the angle
+    steps only change sign), and so does changing, so a frame changes solution exactly where
+    changing is nearer: the choice is the parity of those frames so far (no loop over frames).
+    """
     two_pi = 2.0 * math.pi
-    prev = out[0]
-    for i in range(1, n):
-        e1 = first[i] + two_pi * np.round((prev - first[i]) / two_pi)
-        e2 = second[i] + two_pi * np.round((prev - second[i]) / two_pi)
-        pick = np.abs(e2 - prev).sum(axis=1) < np.abs(e1 - prev).sum(axis=1)
-        cur = np.where(pick[:, None], e2, e1)
-        out[i] = cur
-        prev = cur
+    a, b, c = _euler_xyz(q)
+
+    def turn(v):                                     # v by its nearest turn: in [-pi, pi)
+        return np.remainder(v + math.pi, two_pi) - math.pi
+    stay = np.abs(turn(np.diff(a, axis=0))) + np.abs(turn(np.diff(b, axis=0))) + np.abs(turn(np.diff(c, axis=0)))
+    move = (np.abs(turn(np.diff(a, axis=0) + math.pi)) + np.abs(turn(math.pi - b[1:] - b[:-1]))
+            + np.abs(turn(np.diff(c, axis=0) + math.pi)))
+    second = np.zeros(a.shape, dtype=bool)
+    second[1:] = np.cumsum(move < stay, axis=0) % 2 == 1
+    out = []
+    for v in (np.where(second, a + math.pi, a), np.where(second, math.pi - b, b), np.where(second, c + math.pi, c)):
+        turns = np.zeros_like(v)
+        np.cumsum(np.round((v[:-1] - v[1:]) / two_pi), axis=0, out=turns[1:])
+        out.append(v + two_pi * turns)
     return out
 
 
-def _quaternions(r):
-    """Unit quaternions (n, 4) (w, x, y, z) of rotations (n, 3, 3), sign-continuous."""
+def _matrix_quaternions(r):
+    """Unit quaternions (n, 4) (w, x, y, z) of rotation matrices (n, 3, 3)."""
     n = r.shape[0]
     q = np.empty((n, 4))
     tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
@@ -151,12 +168,43 @@ def _quaternions(r):
     s = np.sqrt(1.0 + r[m, 2, 2] - r[m, 0, 0] - r[m, 1, 1]) * 2.0
     q[m] = np.stack([(r[m, 1, 0] - r[m, 0, 1]) / s, (r[m, 0, 2] + r[m, 2, 0]) / s,
                      (r[m, 1, 2] + r[m, 2, 1]) / s, 0.25 * s], axis=1)
-    q /= np.linalg.norm(q, axis=1, keepdims=True)
-    if q[0, 0] < 0:
-        q[0] = -q[0]
-    flips = np.einsum("ij,ij->i", q[1:], q[:-1]) < 0
-    sign = np.concatenate([[1.0], np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)])
-    return q * sign[:, None]
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _hemisphere(q):
+    """Quaternion tracks ``(w, x, y, z)`` ((n, k) arrays) made sign-continuous along the
+    frames, the first frame with w >= 0."""
+    flips = sum(c[1:] * c[:-1] for c in q) < 0
+    sign = np.empty(q[0].shape)
+    sign[0] = np.where(q[0][0] < 0, -1.0, 1.0)
+    sign[1:] = sign[0] * np.where(np.cumsum(flips, axis=0) % 2 == 1, -1.0, 1.0)
+    return [c * sign for c in q]
+
+
+def _pose_quaternions(skel, motion, rows, bones, k):
+    """Pose-bone rotations ``P_b = K_b^-1 M_b K_b`` as unit quaternions: a ``(w, x, y, z)``
+    tuple of (n, len(bones)) arrays.
+
+    ``M_b`` are the AMC rotations (as :func:`kinematics.dof_rotations` builds them: the
+    bone's rotation dofs applied in the dof order, degrees); ``k`` (len(bones), 3, 3) the
+    ``K_b``. Quaternion products over all bones at once: no (n, 3, 3) matrix per bone.
+    """
+    cols = {c: i for i, c in enumerate(motion.channels)}
+    rot = [[d for d in skel.bones[b].dofs if d.startswith("r")] for b in bones]
+    one = np.ones((rows.size, len(bones)))
+    m = (one, 0.0 * one, 0.0 * one, 0.0 * one)
+    for place in range(max((len(r) for r in rot), default=0)):      # the first dof, the second, ...
+        picked = [j for j, dofs in enumerate(rot) if place < len(dofs)]
+        half = np.zeros((rows.size, len(bones)))
+        half[:, picked] = motion.values[np.ix_(rows, [cols[f"{bones[j]}.{rot[j][place]}"] for j in picked])]
+        half = np.radians(half) / 2.0
+        axis = np.zeros((3, len(bones)))
+        for j in picked:
+            axis["xyz".index(rot[j][place][1]), j] = 1.0
+        sin = np.sin(half)
+        m = _quat_mul((np.cos(half), sin * axis[0], sin * axis[1], sin * axis[2]), m)   # after the earlier dofs
+    kq = tuple(_matrix_quaternions(k).T)
+    return _quat_mul(_quat_mul((kq[0], -kq[1], -kq[2], -kq[3]), m), kq)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -252,6 +300,11 @@ def _euler_or_quat_paths(rotation_mode):
 
 
 def _write_curve(fcurves, data_path, index, group, frames, values, linear):
+    """One F-curve, one linear key per frame. ``linear`` is a (n,) uint8 array of the LINEAR
+    interpolation value (uint8 is the keyframe's own type: the copy is direct). The keys are
+    in frame order and their handles are set on them (unused by linear keys; Blender
+    recomputes them when a key is edited), so ``FCurve.update()`` (sort and handles, most of
+    the time of a curve) has nothing to do and is not called."""
     fc = compat.new_fcurve(fcurves, data_path, index, group)
     n = frames.shape[0]
     kps = fc.keyframe_points
@@ -259,9 +312,11 @@ def _write_curve(fcurves, data_path, index, group, frames, values, linear):
     co = np.empty((n, 2), dtype=np.float32)
     co[:, 0] = frames
     co[:, 1] = values
-    kps.foreach_set("co", co.ravel())
-    kps.foreach_set("interpolation", np.full(n, linear, dtype=np.int32))
-    fc.update()
+    co = co.ravel()
+    kps.foreach_set("co", co)
+    kps.foreach_set("handle_left", co)
+    kps.foreach_set("handle_right", co)
+    kps.foreach_set("interpolation", linear)
     return fc
 
 
@@ -348,7 +403,6 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
             raise MotionFileError(amc_path, "no frames")
     layout = _Layout(skel, float(scale))
     rows = np.arange(0, motion.n_frames, step) if motion is not None else None
-    dof_rot = kinematics.dof_rotations(skel, motion, rows) if motion is not None else {}
     trans = kinematics.root_translation(skel, motion, rows) if motion is not None else None
     if start_frame is None:
         start_frame = motion.frame_start if motion is not None else context.scene.frame_start
@@ -410,20 +464,16 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
         if motion is not None:
             n = rows.shape[0]
             frames = start_frame + np.arange(n, dtype=np.float64)
-            animated = [b for b in layout.order if b in dof_rot]
-            stack = np.empty((n, len(animated), 3, 3))
-            for j, bname in enumerate(animated):
-                k = layout.axis_frame[bname].T @ rest[bname]          # K_b = F_b^-1 R_b
-                stack[:, j] = k.T @ dof_rot[bname] @ k                # K^-1 M K
-            if rotation_mode == "QUATERNION":
-                values = np.stack([_quaternions(stack[:, j]) for j in range(len(animated))], axis=1)
-            else:
-                values = _continuous_euler(stack)
+            animated = [b for b in layout.order if any(d.startswith("r") for d in skel.bones[b].dofs)]
+            k = np.array([layout.axis_frame[b].T @ rest[b] for b in animated]).reshape(-1, 3, 3)  # K_b = F_b^-1 R_b
+            q = _pose_quaternions(skel, motion, rows, animated, k)
+            values = _hemisphere(q) if rotation_mode == "QUATERNION" else _continuous_euler(q)   # per component
 
             action_name = os.path.splitext(os.path.basename(amc_path))[0] or "acclaim"
             action, slot, fcurves = compat.new_action_for(obj.name, action_name)
             created["action"] = action
-            linear = bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value
+            linear = np.full(n, bpy.types.Keyframe.bl_rna.properties["interpolation"].enum_items["LINEAR"].value,
+                             dtype=np.uint8)
             if "root" in skel.bones and any(d.startswith("t") for d in skel.bones["root"].dofs):
                 loc = (rest["root"].T @ (ASF_TO_BLENDER @ trans.T)).T * layout.unit
                 for i in range(3):
@@ -432,7 +482,7 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
             for j, bname in enumerate(animated):
                 path = f'pose.bones["{_escape(bname)}"].{path_name}'
                 for i in range(size):
-                    _write_curve(fcurves, path, i, bname, frames, values[:, j, i], linear)
+                    _write_curve(fcurves, path, i, bname, frames, values[i][:, j], linear)
                     stats.n_fcurves += 1
             compat.assign_action(obj, action, slot)
             action["bsseg_amc"] = os.path.abspath(amc_path)

@@ -621,3 +621,44 @@ def test_cmu_86_01_round_trip_and_knee_is_one_axis(fresh, ia, compat, cmu86, mod
     col = motion.channels.index("ltibia.rx")
     np.testing.assert_allclose(np.degrees(x), motion.values[:, col], atol=ANGLE_TOL_DEG)
     assert max(np.abs(v).max() for v in yz) < 1e-6
+
+
+# -- the vectorised rotation maths against their frame-by-frame definitions --------------------
+
+def _euler_frame_by_frame(r):
+    """XYZ Euler angles (n, 3) of rotations (n, 3, 3), each frame the solution (of the two, each
+    angle by its nearest turn) nearest the previous frame's: the rule, one frame at a time."""
+    a = np.arctan2(r[:, 2, 1], r[:, 2, 2])
+    b = np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0]))
+    c = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+    sols = (np.stack([a, b, c], axis=1), np.stack([a + np.pi, np.pi - b, c + np.pi], axis=1))
+    out = [sols[0][0]]
+    for i in range(1, r.shape[0]):
+        prev = out[-1]
+        near = [s[i] + 2 * np.pi * np.round((prev - s[i]) / (2 * np.pi)) for s in sols]
+        out.append(min(near, key=lambda e: np.abs(e - prev).sum()))
+    return np.array(out)
+
+
+def test_continuous_euler_and_quaternions_follow_the_frame_by_frame_rule(ia):
+    rng = np.random.default_rng(3)
+    n = 400
+    t = np.arange(n)[:, None]
+    # XYZ angles of three tracks: smooth, through the gimbal (y crosses +-90), spinning past 180
+    angles = np.stack([np.radians([150, 40, -170]) + np.radians([3.0, 0.9, 2.5]) * t * [1, 0.5, 1.5],
+                       np.radians([20, 80, 10]) + np.radians([[0.5, 0.1, -0.3]]) * t + 0.02 * rng.normal(size=(n, 3)),
+                       rng.uniform(-np.pi, np.pi, 3) + np.cumsum(0.05 * rng.normal(size=(n, 3)), axis=0)], axis=1)
+    from scipy.spatial.transform import Rotation
+    rot = Rotation.from_euler("xyz", angles.reshape(-1, 3))            # extrinsic x, y, z: Rz Ry Rx
+    xyzw = rot.as_quat().reshape(n, 3, 4)
+    q = tuple(np.moveaxis(xyzw[..., [3, 0, 1, 2]], -1, 0))
+    got = np.stack(ia._continuous_euler(q), axis=-1)
+    mats = rot.as_matrix().reshape(n, 3, 3, 3)
+    for j in range(3):
+        want = _euler_frame_by_frame(mats[:, j])
+        np.testing.assert_allclose(got[:, j], want, atol=1e-9)
+    flipped = tuple(np.where(rng.random((n, 3)) < 0.3, -1.0, 1.0) * c for c in q)   # random signs
+    w, x, y, z = ia._hemisphere(flipped)
+    steps = w[1:] * w[:-1] + x[1:] * x[:-1] + y[1:] * y[:-1] + z[1:] * z[:-1]
+    assert (steps > 0).all() and (w[0] >= 0).all()
+    np.testing.assert_allclose(np.abs(w), np.abs(q[0]), atol=1e-12)
