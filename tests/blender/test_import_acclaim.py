@@ -648,12 +648,18 @@ def test_continuous_euler_and_quaternions_follow_the_frame_by_frame_rule(ia):
     angles = np.stack([np.radians([150, 40, -170]) + np.radians([3.0, 0.9, 2.5]) * t * [1, 0.5, 1.5],
                        np.radians([20, 80, 10]) + np.radians([[0.5, 0.1, -0.3]]) * t + 0.02 * rng.normal(size=(n, 3)),
                        rng.uniform(-np.pi, np.pi, 3) + np.cumsum(0.05 * rng.normal(size=(n, 3)), axis=0)], axis=1)
-    from scipy.spatial.transform import Rotation
-    rot = Rotation.from_euler("xyz", angles.reshape(-1, 3))            # extrinsic x, y, z: Rz Ry Rx
-    xyzw = rot.as_quat().reshape(n, 3, 4)
-    q = tuple(np.moveaxis(xyzw[..., [3, 0, 1, 2]], -1, 0))
+    a, b, c = np.moveaxis(angles, -1, 0) / 2.0                        # R = Rz(c) Ry(b) Rx(a): qz qy qx
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    q = (cc * cb * ca + sc * sb * sa, cc * cb * sa - sc * sb * ca, cc * sb * ca + sc * cb * sa,
+         sc * cb * ca - cc * sb * sa)
+    rx, ry, rz = (np.zeros((n, 3, 3, 3)) for _ in range(3))
+    for r, (i, j) in ((rx, (1, 2)), (ry, (2, 0)), (rz, (0, 1))):
+        ang = angles[..., 3 - i - j]
+        r[..., i, i] = r[..., j, j] = np.cos(ang)
+        r[..., j, i], r[..., i, j] = np.sin(ang), -np.sin(ang)
+        r[..., 3 - i - j, 3 - i - j] = 1.0
+    mats = rz @ ry @ rx
     got = np.stack(ia._continuous_euler(q), axis=-1)
-    mats = rot.as_matrix().reshape(n, 3, 3, 3)
     for j in range(3):
         want = _euler_frame_by_frame(mats[:, j])
         np.testing.assert_allclose(got[:, j], want, atol=1e-9)
