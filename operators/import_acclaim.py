@@ -191,8 +191,7 @@ def _pose_quaternions(skel, motion, rows, bones, k):
     """
     cols = {c: i for i, c in enumerate(motion.channels)}
     rot = [[d for d in skel.bones[b].dofs if d.startswith("r")] for b in bones]
-    one = np.ones((rows.size, len(bones)))
-    m = (one, 0.0 * one, 0.0 * one, 0.0 * one)
+    m = None
     for place in range(max((len(r) for r in rot), default=0)):      # the first dof, the second, ...
         picked = [j for j, dofs in enumerate(rot) if place < len(dofs)]
         half = np.zeros((rows.size, len(bones)))
@@ -202,7 +201,10 @@ def _pose_quaternions(skel, motion, rows, bones, k):
         for j in picked:
             axis["xyz".index(rot[j][place][1]), j] = 1.0
         sin = np.sin(half)
-        m = _quat_mul((np.cos(half), sin * axis[0], sin * axis[1], sin * axis[2]), m)   # after the earlier dofs
+        turn = (np.cos(half), sin * axis[0], sin * axis[1], sin * axis[2])
+        m = turn if m is None else _quat_mul(turn, m)                   # after the earlier dofs
+    if m is None:
+        m = (np.ones((rows.size, len(bones))),) + tuple(np.zeros((rows.size, len(bones))) for _ in range(3))
     kq = tuple(_matrix_quaternions(k).T)
     return _quat_mul(_quat_mul((kq[0], -kq[1], -kq[2], -kq[3]), m), kq)
 
@@ -302,9 +304,9 @@ def _euler_or_quat_paths(rotation_mode):
 def _write_curve(fcurves, data_path, index, group, frames, values, linear):
     """One F-curve, one linear key per frame. ``linear`` is a (n,) uint8 array of the LINEAR
     interpolation value (uint8 is the keyframe's own type: the copy is direct). The keys are
-    in frame order and their handles are set on them (unused by linear keys; Blender
-    recomputes them when a key is edited), so ``FCurve.update()`` (sort and handles, most of
-    the time of a curve) has nothing to do and is not called."""
+    in frame order and ``co_ui`` moves each new key's handles with it (they are unused by
+    linear keys; Blender recomputes them when a key is edited), so ``FCurve.update()`` (sort
+    and handles, most of the time of a curve) has nothing to do and is not called."""
     fc = compat.new_fcurve(fcurves, data_path, index, group)
     n = frames.shape[0]
     kps = fc.keyframe_points
@@ -312,10 +314,7 @@ def _write_curve(fcurves, data_path, index, group, frames, values, linear):
     co = np.empty((n, 2), dtype=np.float32)
     co[:, 0] = frames
     co[:, 1] = values
-    co = co.ravel()
-    kps.foreach_set("co", co)
-    kps.foreach_set("handle_left", co)
-    kps.foreach_set("handle_right", co)
+    kps.foreach_set("co_ui", co.ravel())
     kps.foreach_set("interpolation", linear)
     return fc
 

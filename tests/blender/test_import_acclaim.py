@@ -391,8 +391,12 @@ def test_euler_curves_are_continuous_and_linear(fresh, ia, compat, small):
         np.testing.assert_array_equal(frames, np.arange(1, 25))
         if "rotation_euler" in path:      # the root spins through +-180: no 2 pi jumps
             assert np.abs(np.diff(vals)).max() < math.radians(60), path
-    fc = compat.action_fcurves(obj.animation_data.action, compat.object_slot(obj))[0]
-    assert {k.interpolation for k in fc.keyframe_points} == {'LINEAR'}
+    for fc in compat.action_fcurves(obj.animation_data.action, compat.object_slot(obj)):
+        keys = fc.keyframe_points
+        assert {k.interpolation for k in keys} == {'LINEAR'}
+        # written without FCurve.update(): the handles sit on their keys, halfway is the mean
+        assert all(k.handle_left[:] == k.co[:] == k.handle_right[:] for k in keys), fc.data_path
+        assert fc.evaluate(3.5) == pytest.approx((keys[2].co[1] + keys[3].co[1]) / 2, abs=1e-6)
 
 
 def test_frame_step_start_frame_and_scale(fresh, ia, small):
