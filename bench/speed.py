@@ -35,6 +35,13 @@ What is timed:
   ``operators/read_action.py``) and ``finish`` (summary, markers, NLA strips:
   ``operators/output.py``) are timed; the core between them runs at ``analysis_fps=30``
   (timed too, separately).
+* Reading rows (``--read-takes``, default 86_10 with 86.asf; ``--read-frames``, default a
+  generated 100,000-frame AMC: the first take's frames repeated), in pip ``bpy`` (``--bpy-python``)
+  and in the real binary: the reference parse (read the bytes, blank the bone names,
+  ``np.array(body.split(), float)``), numpy's parse of the numbers alone, ``read_motion`` and
+  ``bpy.ops.bsseg.import_acclaim`` (armature and action) in one process each, the best of
+  ``--read-repeat``; then the edit rows on ``--edit-take`` imported (pip ``bpy``): Segment
+  Behaviours, Update from Markers, Merge and Split (``bench/reading.py``).
 * ``naive``: the same call with the density-peaks step replaced by ``NaiveDensityPeaks``
   below: the whole n x n distance matrix ``D = alpha*|p_i-p_j| + beta*|v_i-v_j|`` in
   float64, rho (Eq. 3, self excluded), delta and parent by density rank, the core's own
@@ -92,6 +99,9 @@ from bs_segment import density_peaks as _dp  # noqa: E402
 from bs_segment.density_peaks import (DensityPeaks, DensityPeaksResult, _assign, _drop_small_clusters,  # noqa: E402
                                      cutoff_distance, select_centers)
 from bs_segment.synthetic import cmu_like_motion  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import reading as reading_rows  # noqa: E402  (bench/reading.py)
 
 FPS = 120.0
 CMU = Path(os.environ.get("BSSEG_SHARED", REPO.parent / "shared")) / "data" / "cmu86"
@@ -476,6 +486,52 @@ def _run_blender(work, args):
 EXT_MODULE = "bl_ext.user_default.behavior_string"
 
 
+def install_extension(work, bpy_python):
+    """Build the extension (Blender's builder, with ``bpy_python``) and install and enable it in
+    the fresh profile of ``work`` in the real binary; None, or what failed."""
+    build = subprocess.run([bpy_python, str(REPO / "scripts" / "build_extension.py"), "--output-dir",
+                            str(work / "dist")], capture_output=True, text=True)
+    if build.returncode != 0:
+        return "building the extension: " + (build.stderr or build.stdout).strip()[-200:]
+    zip_path = Path(build.stdout.strip().splitlines()[-1])
+    r = _run_blender(work, ["-b", "--factory-startup", "--command", "extension", "install-file", "-r",
+                            "user_default", "--enable", _inner(zip_path)])
+    if r.returncode != 0:
+        return "installing the extension: " + (r.stderr or r.stdout).strip()[-200:]
+    return None
+
+
+def binary_reading(spec, bpy_python):
+    """The reading rows (``bench/reading.py``) inside the real binary, the extension installed
+    and enabled in a fresh profile (not timed), on copies of the files, ``bs_segment/`` and
+    the bench scripts."""
+    import shutil
+    import uuid
+    work = BINARY_ROOT / "tmp" / f"bs-speed-read-{uuid.uuid4().hex[:8]}"
+    try:
+        work.mkdir(parents=True)
+        failed = install_extension(work, bpy_python)
+        if failed:
+            return {"error": failed}
+        shutil.copytree(REPO / "bs_segment", work / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
+        (work / "bench").mkdir()
+        for f in ("speed.py", "reading.py"):
+            shutil.copy2(Path(__file__).resolve().parent / f, work / "bench" / f)
+        inside = dict(spec)
+        for key in ("amc", "asf"):
+            shutil.copy2(spec[key], work / Path(spec[key]).name)
+            inside[key] = _inner(work / Path(spec[key]).name)
+        load = os.getloadavg()[0]
+        proc = _run_blender(work, ["-b", "--factory-startup", "--addons", EXT_MODULE, "--python-exit-code", "17",
+                                   "--python", _inner(work / "bench" / "speed.py"), "--", "--child",
+                                   json.dumps(inside)])
+        out = _parse(proc)
+        out["load1"] = max(load, os.getloadavg()[0])
+        return out
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
 def binary_end_to_end(take, bpy_python, repeat=2):
     """CMU ``take`` end to end in the real binary: the extension built and installed into a fresh
     profile (not timed), then ``blender -b --factory-startup --addons EXT -c bs_segment --import
@@ -489,15 +545,9 @@ def binary_end_to_end(take, bpy_python, repeat=2):
     work = BINARY_ROOT / "tmp" / f"bs-speed-e2e-{uuid.uuid4().hex[:8]}"
     try:
         work.mkdir(parents=True)
-        build = subprocess.run([bpy_python, str(REPO / "scripts" / "build_extension.py"), "--output-dir",
-                                str(work / "dist")], capture_output=True, text=True)
-        if build.returncode != 0:
-            return {"error": "building the extension: " + (build.stderr or build.stdout).strip()[-200:]}
-        zip_path = Path(build.stdout.strip().splitlines()[-1])
-        r = _run_blender(work, ["-b", "--factory-startup", "--command", "extension", "install-file", "-r",
-                                "user_default", "--enable", _inner(zip_path)])
-        if r.returncode != 0:
-            return {"error": "installing the extension: " + (r.stderr or r.stdout).strip()[-200:]}
+        failed = install_extension(work, bpy_python)
+        if failed:
+            return {"error": failed}
         for f in (amc, asf):
             shutil.copy2(f, work / f.name)
         pre = ["-b", "--factory-startup", "--addons", EXT_MODULE]
@@ -640,6 +690,37 @@ def _row_ratio(a, b):
     return f"{b['wall_s'] / a['wall_s']:9.1f}x" if "wall_s" in a and "wall_s" in b else f"{'-':>10}"
 
 
+def run_reading(args, takes, no_binary, tmp):
+    """The reading rows of every take (pip ``bpy``, then the real binary) and the edit rows."""
+    files = [(t, CMU / f"{t}.amc") for t in takes]
+    missing = [str(f) for _t, f in files if not f.is_file()] + ([] if (CMU / "86.asf").is_file() or not files
+                                                                else [str(CMU / "86.asf")])
+    if missing:
+        return [{"take": ", ".join(takes), "where": "-", "error": f"no CMU data: {missing[0]}"}], None
+    if files and args.read_frames:
+        print(f"  writing a {args.read_frames}-frame AMC ...", file=sys.stderr, flush=True)
+        files.append((f"generated {args.read_frames // 1000}k", reading_rows.write_long_amc(
+            files[0][1], args.read_frames, tmp / f"long_{args.read_frames}.amc")))
+    places = [("pip", None)] + ([] if no_binary or args.no_read_binary else [("binary", None)])
+    reads = []
+    for take, amc in files:
+        for where, _ in places:
+            spec = {"reading": True, "amc": str(amc), "asf": str(CMU / "86.asf"), "repeat": args.read_repeat,
+                    "edit": where == "pip" and take == args.edit_take}
+            print(f"  running reading {take} {where} ...", file=sys.stderr, flush=True)
+            out = spawn(spec, python=args.bpy_python) if where == "pip" else binary_reading(spec, args.bpy_python)
+            reads.append({"take": take, "where": where, **out})
+    edits = None
+    if args.edit_take and takes:
+        got = next((r for r in reads if r["take"] == args.edit_take and r["where"] == "pip"), None)
+        if got is None:
+            edits = {"error": f"--edit-take {args.edit_take} is not one of --read-takes"}
+        else:
+            edits = got.pop("edits", None) or {"error": got.get("error", "no pip bpy for the edit rows")}
+            edits.update(take=args.edit_take, blender=got.get("blender"))
+    return reads, edits
+
+
 def main(argv=None):
     if argv is None:  # inside Blender: the script's own arguments come after "--"
         argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else sys.argv[1:]
@@ -664,6 +745,14 @@ def main(argv=None):
                     help="a Python with pip bpy for the read/write row")
     ap.add_argument("--e2e-take", default="86_01",
                     help="CMU take run end to end in the real binary, beside Blender's start-up ('' for none)")
+    ap.add_argument("--read-takes", default="86_10",
+                    help="CMU takes (with 86.asf) of the reading rows: reference parse, read_motion, import ('' for none)")
+    ap.add_argument("--read-frames", type=int, default=100000,
+                    help="frames of the generated AMC of the reading rows (the first --read-takes take repeated; 0: none)")
+    ap.add_argument("--read-repeat", type=int, default=3, help="best of this many runs per reading and edit row")
+    ap.add_argument("--edit-take", default="86_10",
+                    help="CMU take imported for the edit rows (Segment, Update from Markers, Merge, Split; '' for none)")
+    ap.add_argument("--no-read-binary", action="store_true", help="leave out the reading rows in the real binary")
     ap.add_argument("--repeat", type=int, default=1, help="best of this many runs per child (wall time)")
     ap.add_argument("--check-size", type=int, default=2000, help="frames of the labels/cuts check")
     ap.add_argument("--seed", type=int, default=0)
@@ -672,7 +761,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.child:
         spec = json.loads(args.child)
-        out = run_io_child(spec) if spec.get("io") else run_child(spec)
+        if spec.get("reading"):
+            out = reading_rows.run_child(spec, REPO)
+        else:
+            out = run_io_child(spec) if spec.get("io") else run_child(spec)
         print(MARK + " " + json.dumps(out))
         sys.stdout.flush()
         return 0
@@ -688,7 +780,8 @@ def main(argv=None):
     if args.no_default_rows:
         configs.pop("default")
         configs.pop("default@30")
-    no_binary = binary_unavailable() if binary_sizes or args.e2e_take else "not asked"
+    read_takes = [t for t in args.read_takes.replace(" ", "").split(",") if t]
+    no_binary = binary_unavailable() if binary_sizes or args.e2e_take or read_takes else "not asked"
     info = blas_info()
     print("Behavior String speed benchmark (bench/speed.py)")
     print(f"  date (UTC)   {time.strftime('%Y-%m-%d %H:%M:%S', time.gmtime())}   host {platform.node()}, "
@@ -803,6 +896,8 @@ def main(argv=None):
             print(f"  running e2e {args.e2e_take} in the binary ...", file=sys.stderr, flush=True)
             e2e = binary_end_to_end(args.e2e_take, args.bpy_python)
 
+        reads, edits = run_reading(args, read_takes, no_binary, tmp)
+
     # ---- print
     line = "-" * 168
     print("\n" + line)
@@ -856,6 +951,7 @@ def main(argv=None):
                   f"{len(e2e['all_e2e_s'])}; target under 3 s: {'met' if e2e['beyond_s'] < 3 else 'NOT met'}); "
                   f"CPU {e2e['e2e_cpu_s']:.2f} s against {e2e['startup_cpu_s']:.2f} s: {e2e['beyond_cpu_s']:.2f} s "
                   f"beyond; cuts {e2e['cuts']}; load {e2e['load1']:.2f}")
+    reading_rows.print_tables(reads, edits)
     if args.repeat > 1:
         print("every wall time of ours (s): " + "; ".join(
             f"{r['frames']} {r['row']} {r['where']}: " + ", ".join(f"{w:.2f}" for w in r["ours"].get("walls_s", []))
@@ -889,8 +985,8 @@ def main(argv=None):
     print(f"uptime at the end: {uptime_line()}")
     if args.json:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"env": info, "results": results, "io": io, "e2e": e2e}, indent=1,
-                                              default=str))
+        Path(args.json).write_text(json.dumps({"env": info, "results": results, "io": io, "e2e": e2e,
+                                               "reading": reads, "edits": edits}, indent=1, default=str))
     return 0 if check_ok else 1
 
 
