@@ -116,9 +116,10 @@ def _euler_xyz(q):
     return np.arctan2(r21, r22), np.arctan2(-r20, np.hypot(r00, r10)), np.arctan2(r10, r00)
 
 
-def _continuous_euler(q):
+def _continuous_euler(q, last=None):
     """XYZ Euler angles ``(x, y, z)``, each (n, k) radians, of k bones' rotation tracks ``q``
-    (a ``(w, x, y, z)`` tuple of (n, k) arrays), continuous along the frames.
+    (a ``(w, x, y, z)`` tuple of (n, k) arrays), continuous along the frames; and what the
+    next frames continue from (``last``: pass it with the frames that follow).
 
     Every rotation has two solutions, ``(a, b, c)`` and ``(a + pi, pi - b, c + pi)``. Each frame
     takes the one nearer the previous frame's (each angle by its nearest turn), then every
@@ -127,21 +128,29 @@ def _continuous_euler(q):
     changing is nearer: the choice is the parity of those frames so far (no loop over frames).
     """
     two_pi = 2.0 * math.pi
-    a, b, c = _euler_xyz(q)
+    raw = _euler_xyz(q)
+    if last is not None:                              # the previous frame leads
+        raw = tuple(np.concatenate([p[None], v]) for p, v in zip(last[0], raw))
+    a, b, c = raw
 
-    def turn(v):                                     # v by its nearest turn: in [-pi, pi)
-        return np.remainder(v + math.pi, two_pi) - math.pi
-    stay = np.abs(turn(np.diff(a, axis=0))) + np.abs(turn(np.diff(b, axis=0))) + np.abs(turn(np.diff(c, axis=0)))
-    move = (np.abs(turn(np.diff(a, axis=0) + math.pi)) + np.abs(turn(math.pi - b[1:] - b[:-1]))
-            + np.abs(turn(np.diff(c, axis=0) + math.pi)))
+    def turn(v):                                     # |v| by its nearest turn
+        return np.abs(v - two_pi * np.rint(v / two_pi))
+    stay = turn(np.diff(a, axis=0)) + turn(np.diff(b, axis=0)) + turn(np.diff(c, axis=0))
+    move = turn(np.diff(a, axis=0) + math.pi) + turn(math.pi - b[1:] - b[:-1]) + turn(np.diff(c, axis=0) + math.pi)
     second = np.zeros(a.shape, dtype=bool)
-    second[1:] = np.cumsum(move < stay, axis=0) % 2 == 1
-    out = []
-    for v in (np.where(second, a + math.pi, a), np.where(second, math.pi - b, b), np.where(second, c + math.pi, c)):
+    second[0] = False if last is None else last[1]
+    second[1:] = second[0] ^ (np.cumsum(move < stay, axis=0) % 2 == 1)
+    out, turns_at = [], []
+    for i, v in enumerate((np.where(second, a + math.pi, a), np.where(second, math.pi - b, b),
+                           np.where(second, c + math.pi, c))):
         turns = np.zeros_like(v)
+        turns[0] = 0.0 if last is None else last[2][i]
         np.cumsum(np.round((v[:-1] - v[1:]) / two_pi), axis=0, out=turns[1:])
-        out.append(v + two_pi * turns)
-    return out
+        turns[1:] += turns[0]
+        lead = 0 if last is None else 1
+        out.append((v + two_pi * turns)[lead:])
+        turns_at.append(turns[-1])
+    return out, ((a[-1], b[-1], c[-1]), second[-1], turns_at)
 
 
 def _matrix_quaternions(r):
@@ -171,14 +180,34 @@ def _matrix_quaternions(r):
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
-def _hemisphere(q):
+def _hemisphere(q, last=None):
     """Quaternion tracks ``(w, x, y, z)`` ((n, k) arrays) made sign-continuous along the
-    frames, the first frame with w >= 0."""
+    frames, the first frame with w >= 0 (or on the side of ``last``, the previous frame's
+    output: pass the second value returned with the frames that follow)."""
     flips = sum(c[1:] * c[:-1] for c in q) < 0
     sign = np.empty(q[0].shape)
-    sign[0] = np.where(q[0][0] < 0, -1.0, 1.0)
+    lead = q[0][0] if last is None else sum(p * c[0] for p, c in zip(last, q))
+    sign[0] = np.where(lead < 0, -1.0, 1.0)
     sign[1:] = sign[0] * np.where(np.cumsum(flips, axis=0) % 2 == 1, -1.0, 1.0)
-    return [c * sign for c in q]
+    out = [c * sign for c in q]
+    return out, tuple(c[-1] for c in out)
+
+
+#: frames converted at a time (their arrays stay in the cache)
+_CHUNK_FRAMES = 4096
+
+
+def _rotation_curves(skel, motion, rows, bones, k, rotation_mode):
+    """The pose-bone rotation curves of ``bones``: (components, len(bones), n), the components
+    Euler x, y, z or quaternion w, x, y, z; converted ``_CHUNK_FRAMES`` at a time."""
+    out = np.empty((4 if rotation_mode == "QUATERNION" else 3, len(bones), rows.size))
+    last = None
+    for at in range(0, rows.size, _CHUNK_FRAMES):
+        q = _pose_quaternions(skel, motion, rows[at:at + _CHUNK_FRAMES], bones, k)
+        got, last = _hemisphere(q, last) if rotation_mode == "QUATERNION" else _continuous_euler(q, last)
+        for i, v in enumerate(got):
+            out[i, :, at:at + v.shape[0]] = v.T
+    return out
 
 
 def _pose_quaternions(skel, motion, rows, bones, k):
@@ -301,18 +330,16 @@ def _euler_or_quat_paths(rotation_mode):
     return "rotation_euler", 3
 
 
-def _write_curve(fcurves, data_path, index, group, frames, values, linear):
-    """One F-curve, one linear key per frame. ``linear`` is a (n,) uint8 array of the LINEAR
+def _write_curve(fcurves, data_path, index, group, co, values, linear):
+    """One F-curve, one linear key per frame: ``co`` (n, 2) float32 holds the frames in its first
+    column (the second is overwritten with ``values``). ``linear`` is a (n,) uint8 array of the LINEAR
     interpolation value (uint8 is the keyframe's own type: the copy is direct). The keys are
     in frame order and ``co_ui`` moves each new key's handles with it (they are unused by
     linear keys; Blender recomputes them when a key is edited), so ``FCurve.update()`` (sort
     and handles, most of the time of a curve) has nothing to do and is not called."""
     fc = compat.new_fcurve(fcurves, data_path, index, group)
-    n = frames.shape[0]
     kps = fc.keyframe_points
-    kps.add(n)
-    co = np.empty((n, 2), dtype=np.float32)
-    co[:, 0] = frames
+    kps.add(co.shape[0])
     co[:, 1] = values
     kps.foreach_set("co_ui", co.ravel())
     kps.foreach_set("interpolation", linear)
@@ -462,11 +489,11 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
 
         if motion is not None:
             n = rows.shape[0]
-            frames = start_frame + np.arange(n, dtype=np.float64)
+            co = np.empty((n, 2), dtype=np.float32)                   # frame, value of each key
+            co[:, 0] = start_frame + np.arange(n, dtype=np.float64)
             animated = [b for b in layout.order if any(d.startswith("r") for d in skel.bones[b].dofs)]
             k = np.array([layout.axis_frame[b].T @ rest[b] for b in animated]).reshape(-1, 3, 3)  # K_b = F_b^-1 R_b
-            q = _pose_quaternions(skel, motion, rows, animated, k)
-            values = _hemisphere(q) if rotation_mode == "QUATERNION" else _continuous_euler(q)   # per component
+            values = _rotation_curves(skel, motion, rows, animated, k, rotation_mode)   # per component
 
             action_name = os.path.splitext(os.path.basename(amc_path))[0] or "acclaim"
             action, slot, fcurves = compat.new_action_for(obj.name, action_name)
@@ -476,12 +503,12 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
             if "root" in skel.bones and any(d.startswith("t") for d in skel.bones["root"].dofs):
                 loc = (rest["root"].T @ (ASF_TO_BLENDER @ trans.T)).T * layout.unit
                 for i in range(3):
-                    _write_curve(fcurves, 'pose.bones["root"].location', i, "root", frames, loc[:, i], linear)
+                    _write_curve(fcurves, 'pose.bones["root"].location', i, "root", co, loc[:, i], linear)
                     stats.n_fcurves += 1
             for j, bname in enumerate(animated):
                 path = f'pose.bones["{_escape(bname)}"].{path_name}'
                 for i in range(size):
-                    _write_curve(fcurves, path, i, bname, frames, values[i][:, j], linear)
+                    _write_curve(fcurves, path, i, bname, co, values[i, j], linear)
                     stats.n_fcurves += 1
             compat.assign_action(obj, action, slot)
             action["bsseg_amc"] = os.path.abspath(amc_path)

@@ -118,6 +118,8 @@ _PLAIN = bytes(range(32, 127)) + b"\t\n\r"
 _NUMBER_TEXT = b"0123456789.+-eE \t\n"
 #: longest frame number the fast reader takes, in digits
 _FRAME_DIGITS = 12
+#: frames the fast reader checks and parses at a time
+_CHUNK_FRAMES = 2048
 
 
 def _read_fast(path, data, layout, radians):
@@ -160,12 +162,37 @@ def _read_fast(path, data, layout, radians):
     elif sorted(order) != sorted((b, len(d)) for b, d in layout):
         return None
     per_frame = np.array([1] + [1 + k for _, k in order], dtype=np.int64)   # words per line
-    pad = (b"" if body.endswith(b"\n") else b"\n") + b" " * (_FRAME_DIGITS + 8)
+    if not body.endswith(b"\n"):
+        body += b"\n"
+    pieces, pos, frame = [], 0, int(body[:body.index(b"\n")])
+    while pos < len(body):                # a few thousand frames at a time: they stay in the cache
+        frame += _CHUNK_FRAMES
+        end = body.find(b"\n%d\n" % frame, pos) + 1 or len(body)
+        piece = _numbers(body[pos:end], order, per_frame)
+        if piece is None:
+            return None
+        pieces.append(piece)
+        pos = end
+    numbers = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
+    frames = numbers[:, 0]
+    if not np.array_equal(frames, frames[0] + np.arange(frames.size)):
+        return None
+    col, where = 1, {}
+    for bone, k in order:
+        where[bone] = range(col, col + k)
+        col += k
+    columns = [c for bone, _d in layout for c in where[bone]]
+    return numbers[:, columns], int(frames[0]), layout, radians
+
+
+def _numbers(body, order, per_frame):
+    """The numbers (frames, 1 + values) of whole frames ``body`` (from a frame-number line to a
+    newline), the frame number first, or None when a line is not as the first frame's."""
+    pad = b" " * (_FRAME_DIGITS + 8)
     buf = bytearray(1 + len(body) + len(pad))
     buf[0] = 10
     buf[1:1 + len(body)] = body
     buf[1 + len(body):] = pad
-    del body
     b = np.frombuffer(buf, dtype=np.uint8)
     nl = np.flatnonzero(b == 10)
     n_lines = nl.size - 1
@@ -174,13 +201,11 @@ def _read_fast(path, data, layout, radians):
     n = n_lines // per_frame.size
     word = b > 32
     starts = np.flatnonzero(np.greater(word[1:], word[:-1])) + 1  # where each word begins
-    del word
     first_word = np.searchsorted(starts, nl)
     if not np.array_equal(np.diff(first_word), np.tile(per_frame, n)):
         return None
-    heads = starts[first_word[:-1]].reshape(n, per_frame.size)  # each line's first word
-    del starts, first_word, nl
-    digits = b[heads[:, 0, None] + np.arange(_FRAME_DIGITS + 1)]
+    heads = starts[first_word[:-1]].reshape(n, per_frame.size).T.copy()  # each line's first word
+    digits = b[heads[0, :, None] + np.arange(_FRAME_DIGITS + 1)]
     ends = np.argmin((digits >= 48) & (digits <= 57), axis=1)   # first non-digit
     if not (ends > 0).all() or not (digits[np.arange(n), ends] < 33).all():
         return None
@@ -189,35 +214,24 @@ def _read_fast(path, data, layout, radians):
     words = np.ndarray((len(buf) - 7,), dtype="<u8", buffer=buf, strides=(1,))
     for j, (bone, _k) in enumerate(order, start=1):
         name = bone.encode("ascii")
-        if not (b[heads[:, j] + len(name)] < 33).all():
+        if not (b[heads[j] + len(name)] < 33).all():
             return None
         for at in range(0, len(name), 8):
             part = name[at:at + 8]
             mask = np.uint64((1 << (8 * len(part))) - 1)
-            got = words[heads[:, j] + at]
+            got = words[heads[j] + at]
             if not ((got & mask) == np.uint64(int.from_bytes(part, "little"))).all():
                 return None
-            words[heads[:, j] + at] = (got & ~mask) | (np.uint64(0x2020202020202020) & mask)
-    del b, heads, words
+            words[heads[j] + at] = (got & ~mask) | (np.uint64(0x2020202020202020) & mask)
+    del b, words
     text = bytes(buf)
-    del buf
     if text.translate(None, _NUMBER_TEXT):
         return None
     try:
-        numbers = np.array(text.split(), dtype=np.float64)
+        numbers = np.array(text.split(), dtype=np.float64).reshape(n, -1)
     except ValueError:
         return None
-    del text
-    numbers = numbers.reshape(n, -1)
-    frames = numbers[:, 0]
-    if not (np.isfinite(numbers).all() and np.array_equal(frames, frames[0] + np.arange(n))):
-        return None
-    col, where = 1, {}
-    for bone, k in order:
-        where[bone] = range(col, col + k)
-        col += k
-    columns = [c for bone, _d in layout for c in where[bone]]
-    return numbers[:, columns], int(frames[0]), layout, radians
+    return numbers if np.isfinite(numbers).all() else None
 
 
 def _first_frame(body):

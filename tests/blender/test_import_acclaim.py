@@ -663,12 +663,20 @@ def test_continuous_euler_and_quaternions_follow_the_frame_by_frame_rule(ia):
         r[..., j, i], r[..., i, j] = np.sin(ang), -np.sin(ang)
         r[..., 3 - i - j, 3 - i - j] = 1.0
     mats = rz @ ry @ rx
-    got = np.stack(ia._continuous_euler(q), axis=-1)
+    got = np.stack(ia._continuous_euler(q)[0], axis=-1)
+    pieces, last = [], None                                          # in pieces, as the importer converts
+    for at in (0, 150, 151, 300):
+        part, last = ia._continuous_euler(tuple(c[at:{0: 150, 150: 151, 151: 300, 300: n}[at]] for c in q), last)
+        pieces.append(np.stack(part, axis=-1))
+    np.testing.assert_array_equal(np.concatenate(pieces), got)
     for j in range(3):
         want = _euler_frame_by_frame(mats[:, j])
         np.testing.assert_allclose(got[:, j], want, atol=1e-9)
     flipped = tuple(np.where(rng.random((n, 3)) < 0.3, -1.0, 1.0) * c for c in q)   # random signs
-    w, x, y, z = ia._hemisphere(flipped)
+    (w, x, y, z), _last = ia._hemisphere(flipped)
+    head, last = ia._hemisphere(tuple(c[:200] for c in flipped))
+    tail, _last = ia._hemisphere(tuple(c[200:] for c in flipped), last)
+    np.testing.assert_array_equal(np.concatenate([head[0], tail[0]]), w)
     steps = w[1:] * w[:-1] + x[1:] * x[:-1] + y[1:] * y[:-1] + z[1:] * z[:-1]
     assert (steps > 0).all() and (w[0] >= 0).all()
     np.testing.assert_allclose(np.abs(w), np.abs(q[0]), atol=1e-12)
