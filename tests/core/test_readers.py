@@ -262,6 +262,8 @@ def _both_readers(path, asf, monkeypatch):
         return m.values.tolist(), m.channels, m.frame_start
     fast = outcome()
     with monkeypatch.context() as mp:
+        mp.setattr(amc, "_CHUNK_FRAMES", 2)                 # frames checked and parsed in pieces
+        assert outcome() == fast
         mp.setattr(amc, "_read_fast", lambda *args: None)
         slow = outcome()
     return fast, slow
