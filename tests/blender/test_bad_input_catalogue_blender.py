@@ -15,6 +15,7 @@ The command line's catalogue is tests/core/test_bad_input_catalogue.py.
 import io
 import json
 import os
+import re
 import stat
 
 import numpy as np
@@ -191,6 +192,49 @@ def test_the_core_error_is_reported_not_raised_as_traceback(fresh, ext):
     assert result == {'CANCELLED'}
     assert fake.seen and fake.seen[0][0] == {'ERROR'} and "pose never changes" in fake.seen[0][1]
     assert "\n" not in fake.seen[0][1]
+
+
+# -- issue 24 (reading): the Acclaim importer refuses a bad file with its line, creates nothing --
+
+_ASF = ":units\n  length 0.45\n  angle deg\n:root\n   order TX TY TZ RX RY RZ\n:bonedata\n  begin\n" \
+       "     name hip\n     direction 0 -1 0\n     length 5\n     axis 0 0 0 XYZ\n    dof rx\n  end\n" \
+       ":hierarchy\n  begin\n    root hip\n  end\n"
+_AMC = ":FULLY-SPECIFIED\n:DEGREES\n" + "".join(f"{f}\nroot 0 0 0 0 0 0\nhip {f}\n" for f in range(1, 4))
+IMPORT_CASES = {
+    "superscript-frame-number": (_ASF, _AMC.replace("\n2\n", "\n\u00b2\n"),
+                                 r"t_01\.amc:6: '\u00b2' is not a frame number \(digits 0-9\)"),
+    "units-length-0": (_ASF.replace("length 0.45", "length 0"), _AMC,
+                       r"t\.asf:2: :units length must be a positive number, got 0"),
+    "bone-length-negative": (_ASF.replace("length 5", "length -5"), _AMC,
+                             r"t\.asf:10: bone length must be 0 or more, got -5"),
+}
+
+
+@pytest.mark.parametrize("case", list(IMPORT_CASES))
+def test_bad_acclaim_file_cancels_the_import_with_its_line_and_creates_nothing(fresh, ext, tmp_path, case):
+    bpy = fresh
+    asf_text, amc_text, message = IMPORT_CASES[case]
+    asf, amc = tmp_path / "t.asf", tmp_path / "t_01.amc"
+    asf.write_text(asf_text)
+    amc.write_text(amc_text)
+    counts = lambda: (len(bpy.data.objects), len(bpy.data.armatures), len(bpy.data.actions))  # noqa: E731
+    before = su.snapshot(bpy), counts()
+    with pytest.raises(RuntimeError, match=message) as info:
+        bpy.ops.bsseg.import_acclaim(filepath=str(amc), asf_filepath=str(asf))
+    assert len(str(info.value).strip().splitlines()) == 1 and "Traceback" not in str(info.value)
+    assert (su.snapshot(bpy), counts()) == before
+    # the operator's own answer: CANCELLED, one ERROR report
+    Op = ext.operators.import_acclaim.BSSEG_OT_import_acclaim
+    rna = bpy.ops.bsseg.import_acclaim.get_rna_type().properties
+    props = {name: rna[name].default for name in
+             ("scale", "frame_step", "source_fps", "use_file_start", "start_frame", "rotation_mode",
+              "skeleton_only", "set_scene")}
+    seen = []
+    fake = type("Fake", (), {**props, "asf_filepath": str(asf), "_paths": lambda self: [str(amc)],
+                             "report": lambda self, kind, text: seen.append((set(kind), text))})()
+    assert Op.execute(fake, bpy.context) == {'CANCELLED'}
+    assert [k for k, _t in seen] == [{'ERROR'}] and re.search(message, seen[0][1])
+    assert (su.snapshot(bpy), counts()) == before
 
 
 def test_clear_in_nla_tweak_mode_is_refused_like_segment(fresh):

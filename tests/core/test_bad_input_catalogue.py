@@ -202,6 +202,13 @@ CASES = [
      "argument --fps: must be a frame rate from 1 to 10000 frames per second, got 0 (try --help)"),
     ("analysis-fps-half", _take, ["segment", "take.csv", "--fps", "30", "--analysis-fps", "0.5"],
      "analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
+    # issue 24 (reading): the reliability items in the AMC and ASF readers
+    ("amc-superscript-frame-number", lambda f: _acclaim(f, amc_text().replace("\r\n3\r\n", "\r\n\u00b3\r\n")),
+     ["segment", "t_01.amc"], "t_01.amc:12: '\u00b3' is not a frame number (digits 0-9)"),
+    ("asf-units-length-0", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("  length 0.45", "  length 0"))),
+     ["segment", "t_01.amc"], "{folder}/t.asf:6: :units length must be a positive number, got 0"),
+    ("asf-bone-length-negative", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length -5"))),
+     ["segment", "t_01.amc"], "{folder}/t.asf:18: bone length must be 0 or more, got -5"),
     # already handled before issue 12
     ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
     ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],
