@@ -76,6 +76,7 @@ spin-waiting between products included.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import ctypes
 import hashlib
 import inspect
@@ -501,16 +502,26 @@ def install_extension(work, bpy_python):
     return None
 
 
-def binary_reading(spec, bpy_python):
-    """The reading rows (``bench/reading.py``) inside the real binary, the extension installed
-    and enabled in a fresh profile (not timed), on copies of the files, ``bs_segment/`` and
-    the bench scripts."""
+@contextlib.contextmanager
+def extension_profile(prefix, bpy_python):
+    """A fresh folder in the Blender root whose profile has the extension built, installed and
+    enabled (not timed; removed afterwards): yields ``(folder, None)`` or ``(None, what failed)``."""
     import shutil
     import uuid
-    work = BINARY_ROOT / "tmp" / f"bs-speed-read-{uuid.uuid4().hex[:8]}"
+    work = BINARY_ROOT / "tmp" / f"{prefix}-{uuid.uuid4().hex[:8]}"
     try:
         work.mkdir(parents=True)
         failed = install_extension(work, bpy_python)
+        yield (None, failed) if failed else (work, None)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def binary_reading(spec, bpy_python):
+    """The reading rows (``bench/reading.py``) inside the real binary with the extension enabled,
+    on copies of the files, ``bs_segment/`` and the bench scripts."""
+    import shutil
+    with extension_profile("bs-speed-read", bpy_python) as (work, failed):
         if failed:
             return {"error": failed}
         shutil.copytree(REPO / "bs_segment", work / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
@@ -528,8 +539,6 @@ def binary_reading(spec, bpy_python):
         out = _parse(proc)
         out["load1"] = max(load, os.getloadavg()[0])
         return out
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
 
 
 def binary_end_to_end(take, bpy_python, repeat=2):
@@ -538,14 +547,10 @@ def binary_end_to_end(take, bpy_python, repeat=2):
     take.amc --asf 86.asf --json out.json`` beside Blender's own start-up with the extension
     (``--python-expr pass``), the best of ``repeat`` each, interleaved."""
     import shutil
-    import uuid
     amc, asf = CMU / f"{take}.amc", CMU / "86.asf"
     if not (amc.is_file() and asf.is_file()):
         return {"error": f"no CMU data in {CMU}"}
-    work = BINARY_ROOT / "tmp" / f"bs-speed-e2e-{uuid.uuid4().hex[:8]}"
-    try:
-        work.mkdir(parents=True)
-        failed = install_extension(work, bpy_python)
+    with extension_profile("bs-speed-e2e", bpy_python) as (work, failed):
         if failed:
             return {"error": failed}
         for f in (amc, asf):
@@ -569,8 +574,6 @@ def binary_end_to_end(take, bpy_python, repeat=2):
                 "startup_cpu_s": min(cpu0), "e2e_cpu_s": min(cpu1), "beyond_cpu_s": min(cpu1) - min(cpu0),
                 "frames": report["n_frames"], "cuts": report["cuts"], "load1": max(load, os.getloadavg()[0]),
                 "all_startup_s": start, "all_e2e_s": full}
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
 
 
 def spawn_binary(spec):
