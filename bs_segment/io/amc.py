@@ -149,9 +149,8 @@ def _read_fast(path, data, layout, radians):
             radians = _header_radians(line, radians)
         elif line and not line.startswith("#"):
             return None
-    body = data[first.start():]
-    del data
-    order = _first_frame(body)                       # [(bone, value count)] as the file lists them
+    start = first.start()
+    order = _first_frame(data, start)                # [(bone, value count)] as the file lists them
     if not order:
         return None
     if layout is None:
@@ -161,34 +160,33 @@ def _read_fast(path, data, layout, radians):
             return None
     elif sorted(order) != sorted((b, len(d)) for b, d in layout):
         return None
-    per_frame = np.array([1] + [1 + k for _, k in order], dtype=np.int64)   # words per line
-    if not body.endswith(b"\n"):
-        body += b"\n"
-    pieces, pos, frame = [], 0, int(body[:body.index(b"\n")])
-    while pos < len(body):                # a few thousand frames at a time: they stay in the cache
-        frame += _CHUNK_FRAMES
-        end = body.find(b"\n%d\n" % frame, pos) + 1 or len(body)
-        piece = _numbers(body[pos:end], order, per_frame)
-        if piece is None:
-            return None
-        pieces.append(piece)
-        pos = end
-    numbers = np.concatenate(pieces) if len(pieces) > 1 else pieces[0]
-    frames = numbers[:, 0]
-    if not np.array_equal(frames, frames[0] + np.arange(frames.size)):
-        return None
     col, where = 1, {}
     for bone, k in order:
         where[bone] = range(col, col + k)
         col += k
     columns = [c for bone, _d in layout for c in where[bone]]
-    return numbers[:, columns], int(frames[0]), layout, radians
+    per_frame = np.array([1] + [1 + k for _, k in order], dtype=np.int64)   # words per line
+    pieces, frames, pos, frame = [], [], start, int(first.group())
+    while pos < len(data):                # a few thousand frames at a time: they stay in the cache
+        frame += _CHUNK_FRAMES
+        end = data.find(b"\n%d\n" % frame, pos) + 1 or len(data)
+        piece = _numbers(data[pos:end], order, per_frame)
+        if piece is None:
+            return None
+        frames.append(piece[:, 0])
+        pieces.append(piece[:, columns])
+        pos = end
+    frames = np.concatenate(frames)
+    if not np.array_equal(frames, frames[0] + np.arange(frames.size)):
+        return None
+    return np.concatenate(pieces), int(frames[0]), layout, radians
 
 
 def _numbers(body, order, per_frame):
     """The numbers (frames, 1 + values) of whole frames ``body`` (from a frame-number line to a
-    newline), the frame number first, or None when a line is not as the first frame's."""
-    pad = b" " * (_FRAME_DIGITS + 8)
+    newline or the end of the file), the frame number first, or None when a line is not as the
+    first frame's."""
+    pad = (b"" if body.endswith(b"\n") else b"\n") + b" " * (_FRAME_DIGITS + 8)
     buf = bytearray(1 + len(body) + len(pad))
     buf[0] = 10
     buf[1:1 + len(body)] = body
@@ -234,21 +232,21 @@ def _numbers(body, order, per_frame):
     return numbers if np.isfinite(numbers).all() else None
 
 
-def _first_frame(body):
-    """``[(bone, value count)]`` of the first frame of ``body`` (which starts at its number
-    line), or None when a line of it is blank or a bone comes twice."""
+def _first_frame(data, start):
+    """``[(bone, value count)]`` of the first frame of ``data`` (its number line at ``start``),
+    or None when a line of it is blank or a bone comes twice."""
     order, seen = [], set()
-    pos = body.find(b"\n") + 1
-    while 0 < pos < len(body):
-        end = body.find(b"\n", pos)
-        words = body[pos:end if end >= 0 else len(body)].split()
+    pos = data.find(b"\n", start) + 1
+    while 0 < pos < len(data):
+        end = data.find(b"\n", pos)
+        words = data[pos:end if end >= 0 else len(data)].split()
         if len(words) == 1 and words[0].isdigit():
             break
         if not words or words[0] in seen:
             return None
         seen.add(words[0])
         order.append((words[0].decode("ascii"), len(words) - 1))
-        pos = end + 1 if end >= 0 else len(body)
+        pos = end + 1 if end >= 0 else len(data)
     return order
 
 
