@@ -87,11 +87,16 @@ def _register_extension(repo):
     import bpy
     if hasattr(bpy.types, "BSSEG_OT_import_acclaim"):
         return
+    import shutil
     pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
     (pkg / "behavior_string").symlink_to(repo)
     sys.path.insert(0, str(pkg))
-    import behavior_string
-    behavior_string.register()
+    try:
+        import behavior_string
+        behavior_string.register()
+    finally:
+        sys.path.remove(str(pkg))
+        shutil.rmtree(pkg, ignore_errors=True)  # the symlink only: the modules are loaded
 
 
 def run_child(spec, repo):
