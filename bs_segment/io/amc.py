@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import warnings
 
 import numpy as np
 
@@ -130,7 +131,8 @@ def _read_fast(path, data, layout, radians):
     hold exactly the first frame's bones in the same order (each name the first word of
     its line, each line its value count, the skeleton's bones when there is one),
     consecutive frame numbers, decimal numbers only (no ``nan``/``inf``), no over-long
-    line. Then every number is parsed by one numpy call.
+    line. Then numpy parses the numbers (``np.fromstring``: the same correctly rounded
+    values as ``float``; a word it cannot read whole stops it, and the file goes line by line).
     """
     if data.translate(None, _PLAIN):
         return None
@@ -225,11 +227,15 @@ def _numbers(body, order, per_frame):
     text = bytes(buf)
     if text.translate(None, _NUMBER_TEXT):
         return None
-    try:
-        numbers = np.array(text.split(), dtype=np.float64).reshape(n, -1)
-    except ValueError:
+    with warnings.catch_warnings():      # numpy's parse stops at a word that is not a number
+        warnings.simplefilter("error")
+        try:
+            numbers = np.fromstring(text.decode("ascii"), sep=" ")
+        except (ValueError, DeprecationWarning):
+            return None
+    if numbers.size != n * (int(per_frame.sum()) - len(order)) or not np.isfinite(numbers).all():
         return None
-    return numbers if np.isfinite(numbers).all() else None
+    return numbers.reshape(n, -1)
 
 
 def _first_frame(data, start):
