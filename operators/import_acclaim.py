@@ -153,33 +153,6 @@ def _continuous_euler(q, last=None):
     return out, ((a[-1], b[-1], c[-1]), second[-1], turns_at)
 
 
-def _matrix_quaternions(r):
-    """Unit quaternions (n, 4) (w, x, y, z) of rotation matrices (n, 3, 3)."""
-    n = r.shape[0]
-    q = np.empty((n, 4))
-    tr = r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
-    diag = np.stack([tr, r[:, 0, 0], r[:, 1, 1], r[:, 2, 2]], axis=1)
-    k = np.argmax(diag, axis=1)
-    # w largest
-    m = k == 0
-    s = np.sqrt(1.0 + tr[m]) * 2.0
-    q[m] = np.stack([0.25 * s, (r[m, 2, 1] - r[m, 1, 2]) / s, (r[m, 0, 2] - r[m, 2, 0]) / s,
-                     (r[m, 1, 0] - r[m, 0, 1]) / s], axis=1)
-    m = k == 1
-    s = np.sqrt(1.0 + r[m, 0, 0] - r[m, 1, 1] - r[m, 2, 2]) * 2.0
-    q[m] = np.stack([(r[m, 2, 1] - r[m, 1, 2]) / s, 0.25 * s, (r[m, 0, 1] + r[m, 1, 0]) / s,
-                     (r[m, 0, 2] + r[m, 2, 0]) / s], axis=1)
-    m = k == 2
-    s = np.sqrt(1.0 + r[m, 1, 1] - r[m, 0, 0] - r[m, 2, 2]) * 2.0
-    q[m] = np.stack([(r[m, 0, 2] - r[m, 2, 0]) / s, (r[m, 0, 1] + r[m, 1, 0]) / s, 0.25 * s,
-                     (r[m, 1, 2] + r[m, 2, 1]) / s], axis=1)
-    m = k == 3
-    s = np.sqrt(1.0 + r[m, 2, 2] - r[m, 0, 0] - r[m, 1, 1]) * 2.0
-    q[m] = np.stack([(r[m, 1, 0] - r[m, 0, 1]) / s, (r[m, 0, 2] + r[m, 2, 0]) / s,
-                     (r[m, 1, 2] + r[m, 2, 1]) / s, 0.25 * s], axis=1)
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
 def _hemisphere(q, last=None):
     """Quaternion tracks ``(w, x, y, z)`` ((n, k) arrays) made sign-continuous along the
     frames, the first frame with w >= 0 (or on the side of ``last``, the previous frame's
@@ -216,26 +189,27 @@ def _pose_quaternions(skel, motion, rows, bones, k):
 
     ``M_b`` are the AMC rotations (as :func:`kinematics.dof_rotations` builds them: the
     bone's rotation dofs applied in the dof order, degrees); ``k`` (len(bones), 3, 3) the
-    ``K_b``. Quaternion products over all bones at once: no (n, 3, 3) matrix per bone.
+    ``K_b``. ``M_b`` is a product of turns about coordinate axes ``e``, so ``P_b`` is the same
+    product of the turns by the same angles about ``K_b^-1 e`` (a row of ``K_b``): quaternion
+    products over all bones at once, no (n, 3, 3) matrix per bone.
     """
     cols = {c: i for i, c in enumerate(motion.channels)}
     rot = [[d for d in skel.bones[b].dofs if d.startswith("r")] for b in bones]
-    m = None
+    p = None
     for place in range(max((len(r) for r in rot), default=0)):      # the first dof, the second, ...
         picked = [j for j, dofs in enumerate(rot) if place < len(dofs)]
         half = np.zeros((rows.size, len(bones)))
         half[:, picked] = motion.values[np.ix_(rows, [cols[f"{bones[j]}.{rot[j][place]}"] for j in picked])]
         half = np.radians(half) / 2.0
-        axis = np.zeros((3, len(bones)))
+        axis = np.zeros((3, len(bones)))                             # K_b^-1 e, zero where no dof
         for j in picked:
-            axis["xyz".index(rot[j][place][1]), j] = 1.0
+            axis[:, j] = k[j, "xyz".index(rot[j][place][1])]
         sin = np.sin(half)
         turn = (np.cos(half), sin * axis[0], sin * axis[1], sin * axis[2])
-        m = turn if m is None else _quat_mul(turn, m)                   # after the earlier dofs
-    if m is None:
-        m = (np.ones((rows.size, len(bones))),) + tuple(np.zeros((rows.size, len(bones))) for _ in range(3))
-    kq = tuple(_matrix_quaternions(k).T)
-    return _quat_mul(_quat_mul((kq[0], -kq[1], -kq[2], -kq[3]), m), kq)
+        p = turn if p is None else _quat_mul(turn, p)                   # after the earlier dofs
+    if p is None:
+        p = (np.ones((rows.size, len(bones))),) + tuple(np.zeros((rows.size, len(bones))) for _ in range(3))
+    return p
 
 
 # ---------------------------------------------------------------------------------------------
