@@ -62,7 +62,13 @@ def read_lines(path):
     (:data:`MAX_TEXT_BYTES`) or line (:data:`MAX_LINE_CHARS`).
     """
     p = os.fspath(path)
-    data = read_file(p, lambda fh: _read_bounded(fh, p))
+    return lines_of(p, read_file(p, lambda fh: _read_bounded(fh, p)))
+
+
+def lines_of(path, data):
+    """:func:`read_lines` of ``data``, the bytes read of ``path`` (a reader that has them
+    already reads no second time)."""
+    p = os.fspath(path)
     text = data.decode("utf-8", errors="replace")
     del data
     if not text.strip():

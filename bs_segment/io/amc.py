@@ -20,7 +20,7 @@ import numpy as np
 from ..errors import MotionError, MotionFileError
 from ..motion import Joint, Motion, check_fps
 from . import _text
-from ._text import _read_bounded, is_number, read_file, read_lines
+from ._text import _read_bounded, is_number, lines_of, read_file
 from .asf import Skeleton, read_asf
 
 __all__ = ["read_amc", "CMU_FPS"]
@@ -91,9 +91,9 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     layout = _layout_from_skeleton(skel) if skel is not None else None
     data = read_file(path, lambda fh: _read_bounded(fh, path))
     got = _read_fast(path, data, layout, radians)
+    if got is None:                   # the same bytes line by line: the file is read once
+        got = _read_lines(path, lines_of(path, data), layout, radians, skel)
     del data
-    if got is None:
-        got = _read_lines(path, layout, radians, skel)
     values, first_frame, layout, radians = got
     channels, joints = _joints_for(layout)
     if radians:
@@ -256,9 +256,9 @@ def _first_frame(data, start):
     return order
 
 
-def _read_lines(path, layout, radians, skel):
-    """The line-by-line reader: ``(values, first frame, layout, radians)`` or the error at its line."""
-    lines = read_lines(path)
+def _read_lines(path, lines, layout, radians, skel):
+    """The line-by-line reader of ``lines`` (:func:`~._text.lines_of`): ``(values, first frame,
+    layout, radians)`` or the error at its line."""
     counts = {b: len(d) for b, d in layout} if layout else None
     index = {b: i for i, (b, _) in enumerate(layout)} if layout else None
 
