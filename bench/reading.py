@@ -83,11 +83,11 @@ def _best(runs):
 def _register_extension(repo):
     """bpy.ops.bsseg.* in a pip-``bpy`` process: the repository registered as the extension
     package (in the real binary the extension is installed and enabled instead)."""
+    import shutil
     import tempfile
     import bpy
     if hasattr(bpy.types, "BSSEG_OT_import_acclaim"):
         return
-    import shutil
     pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
     (pkg / "behavior_string").symlink_to(repo)
     sys.path.insert(0, str(pkg))
