@@ -391,8 +391,12 @@ def test_euler_curves_are_continuous_and_linear(fresh, ia, compat, small):
         np.testing.assert_array_equal(frames, np.arange(1, 25))
         if "rotation_euler" in path:      # the root spins through +-180: no 2 pi jumps
             assert np.abs(np.diff(vals)).max() < math.radians(60), path
-    fc = compat.action_fcurves(obj.animation_data.action, compat.object_slot(obj))[0]
-    assert {k.interpolation for k in fc.keyframe_points} == {'LINEAR'}
+    for fc in compat.action_fcurves(obj.animation_data.action, compat.object_slot(obj)):
+        keys = fc.keyframe_points
+        assert {k.interpolation for k in keys} == {'LINEAR'}
+        # written without FCurve.update(): the handles sit on their keys, halfway is the mean
+        assert all(k.handle_left[:] == k.co[:] == k.handle_right[:] for k in keys), fc.data_path
+        assert fc.evaluate(3.5) == pytest.approx((keys[2].co[1] + keys[3].co[1]) / 2, abs=1e-6)
 
 
 def test_frame_step_start_frame_and_scale(fresh, ia, small):
@@ -621,3 +625,58 @@ def test_cmu_86_01_round_trip_and_knee_is_one_axis(fresh, ia, compat, cmu86, mod
     col = motion.channels.index("ltibia.rx")
     np.testing.assert_allclose(np.degrees(x), motion.values[:, col], atol=ANGLE_TOL_DEG)
     assert max(np.abs(v).max() for v in yz) < 1e-6
+
+
+# -- the vectorised rotation maths against their frame-by-frame definitions --------------------
+
+def _euler_frame_by_frame(r):
+    """XYZ Euler angles (n, 3) of rotations (n, 3, 3), each frame the solution (of the two, each
+    angle by its nearest turn) nearest the previous frame's: the rule, one frame at a time."""
+    a = np.arctan2(r[:, 2, 1], r[:, 2, 2])
+    b = np.arctan2(-r[:, 2, 0], np.hypot(r[:, 0, 0], r[:, 1, 0]))
+    c = np.arctan2(r[:, 1, 0], r[:, 0, 0])
+    sols = (np.stack([a, b, c], axis=1), np.stack([a + np.pi, np.pi - b, c + np.pi], axis=1))
+    out = [sols[0][0]]
+    for i in range(1, r.shape[0]):
+        prev = out[-1]
+        near = [s[i] + 2 * np.pi * np.round((prev - s[i]) / (2 * np.pi)) for s in sols]
+        out.append(min(near, key=lambda e: np.abs(e - prev).sum()))
+    return np.array(out)
+
+
+def test_continuous_euler_and_quaternions_follow_the_frame_by_frame_rule(ia):
+    rng = np.random.default_rng(3)
+    n = 400
+    t = np.arange(n)[:, None]
+    # XYZ angles of three tracks: smooth, through the gimbal (y crosses +-90), spinning past 180
+    angles = np.stack([np.radians([150, 40, -170]) + np.radians([3.0, 0.9, 2.5]) * t * [1, 0.5, 1.5],
+                       np.radians([20, 80, 10]) + np.radians([[0.5, 0.1, -0.3]]) * t + 0.02 * rng.normal(size=(n, 3)),
+                       rng.uniform(-np.pi, np.pi, 3) + np.cumsum(0.05 * rng.normal(size=(n, 3)), axis=0)], axis=1)
+    a, b, c = np.moveaxis(angles, -1, 0) / 2.0                        # R = Rz(c) Ry(b) Rx(a): qz qy qx
+    ca, sa, cb, sb, cc, sc = np.cos(a), np.sin(a), np.cos(b), np.sin(b), np.cos(c), np.sin(c)
+    q = (cc * cb * ca + sc * sb * sa, cc * cb * sa - sc * sb * ca, cc * sb * ca + sc * cb * sa,
+         sc * cb * ca - cc * sb * sa)
+    rx, ry, rz = (np.zeros((n, 3, 3, 3)) for _ in range(3))
+    for r, (i, j) in ((rx, (1, 2)), (ry, (2, 0)), (rz, (0, 1))):
+        ang = angles[..., 3 - i - j]
+        r[..., i, i] = r[..., j, j] = np.cos(ang)
+        r[..., j, i], r[..., i, j] = np.sin(ang), -np.sin(ang)
+        r[..., 3 - i - j, 3 - i - j] = 1.0
+    mats = rz @ ry @ rx
+    got = np.stack(ia._continuous_euler(q)[0], axis=-1)
+    pieces, last = [], None                                          # in pieces, as the importer converts
+    for at in (0, 150, 151, 300):
+        part, last = ia._continuous_euler(tuple(c[at:{0: 150, 150: 151, 151: 300, 300: n}[at]] for c in q), last)
+        pieces.append(np.stack(part, axis=-1))
+    np.testing.assert_array_equal(np.concatenate(pieces), got)
+    for j in range(3):
+        want = _euler_frame_by_frame(mats[:, j])
+        np.testing.assert_allclose(got[:, j], want, atol=1e-9)
+    flipped = tuple(np.where(rng.random((n, 3)) < 0.3, -1.0, 1.0) * c for c in q)   # random signs
+    (w, x, y, z), _last = ia._hemisphere(flipped)
+    head, last = ia._hemisphere(tuple(c[:200] for c in flipped))
+    tail, _last = ia._hemisphere(tuple(c[200:] for c in flipped), last)
+    np.testing.assert_array_equal(np.concatenate([head[0], tail[0]]), w)
+    steps = w[1:] * w[:-1] + x[1:] * x[:-1] + y[1:] * y[:-1] + z[1:] * z[:-1]
+    assert (steps > 0).all() and (w[0] >= 0).all()
+    np.testing.assert_allclose(np.abs(w), np.abs(q[0]), atol=1e-12)
