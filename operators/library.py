@@ -9,7 +9,8 @@ markers, NLA tracks, stored results) and saves ``DIR/<take>.blend`` (through a t
 file and a rename), unless ``--no-blend``. The reports, ``index.jsonl``, ``clips.csv``,
 resume, failure and Ctrl-C rules are the core's library command's
 (:func:`bs_segment.library.run_library`), which this module hands a runner that works in
-this process, one take after another.
+this process, one take after another; each report holds its clips' summaries, so the library
+behaviours (``behaviors.csv``) are grouped once every take is done, as on the command line.
 """
 
 import os
@@ -19,6 +20,7 @@ from ..bs_segment.errors import BSSegmentError
 from ..bs_segment.library import run_library
 from ..bs_segment.library.folder import make_folders
 from ..bs_segment.library.worker import one_line
+from ..bs_segment.vocabulary import clip_summaries
 
 __all__ = ["BLEND_SUFFIXES", "add_arguments", "run", "blend_name"]
 
@@ -107,6 +109,7 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
         report = dict(_py(outcome.report))
         report["source"] = task.rel
         report["library"] = dict(task.library)
+        report["vocabulary"] = clip_summaries(outcome.motion, outcome.result.segments)
         if not args.no_blend:
             _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)), out_dir, inputs)
         return "ok", report

@@ -15,7 +15,7 @@ import stat
 
 from ..errors import BSSegmentError
 from ..output_files import OutputFileError, check_within
-from .index import CLIP_COLUMNS, CLIPS_NAME, INDEX_NAME, INDEX_SCHEMA
+from .index import CLIP_COLUMNS, CLIPS_NAME, INDEX_NAME, INDEX_SCHEMA, OLD_CLIP_COLUMNS
 from .lock import LOCK_NAME
 
 __all__ = ["check_out_folder", "make_folders"]
@@ -84,7 +84,8 @@ def check_out_folder(out):
         if not (has_index or has_lock):
             raise BSSegmentError(f"--out {out}: holds files the library did not write (no {INDEX_NAME}): "
                                  "give an empty folder or one an earlier run wrote")
-        if has_table and _head(table).split(b"\n", 1)[0] != ",".join(CLIP_COLUMNS).encode():
+        if has_table and _head(table).split(b"\n", 1)[0] not in (",".join(CLIP_COLUMNS).encode(),
+                                                                ",".join(OLD_CLIP_COLUMNS).encode()):
             raise _refuse(table, "is not the library's clip table")
     except OSError as exc:
         raise BSSegmentError(f"--out {out}: cannot be read ({exc.strerror or exc})") from None

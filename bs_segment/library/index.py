@@ -20,7 +20,9 @@ INDEX_SCHEMA = "bs_segment.library/1"
 INDEX_NAME = "index.jsonl"
 CLIPS_NAME = "clips.csv"
 CLIP_COLUMNS = ("take", "clip", "start", "end", "seconds", "behavior", "word", "cycle_frames", "cycle_seconds",
-                "fps", "preset")
+                "fps", "preset", "library_behavior")
+#: The clip table's columns before library behaviours (an older library's table is still its own).
+OLD_CLIP_COLUMNS = CLIP_COLUMNS[:-1]
 
 def settings_key(preset, params, fps, extra=None):
     """What, besides the file, decides a take's result (compared for resuming); ``extra``: the
@@ -155,33 +157,36 @@ def read_index(path, problems=None):
     return out
 
 
-def clip_rows(entries):
-    """One row per clip of every segmented take (dicts keyed by :data:`CLIP_COLUMNS`)."""
+def clip_rows(entries, names=None):
+    """One row per clip of every segmented take (dicts keyed by :data:`CLIP_COLUMNS`);
+    ``names``: the library behaviour of each clip by ``(take, start, end)``."""
     rows = []
+    names = names or {}
     for e in entries:
         if e.get("status") != "ok":
             continue
         for c in e["clips"]:
-            rows.append({"take": e["take"], **{k: c[k] for k in CLIP_COLUMNS[1:-2]}, "fps": e["fps"],
-                         "preset": e["preset"]})
+            rows.append({"take": e["take"], **{k: c[k] for k in CLIP_COLUMNS[1:-3]}, "fps": e["fps"],
+                         "preset": e["preset"], "library_behavior": names.get((e["take"], c["start"], c["end"]))})
     return rows
 
 
-def index_texts(entries):
-    """The index's and the clip table's text for ``entries`` (by take)."""
+def index_texts(entries, names=None):
+    """The index's and the clip table's text for ``entries`` (by take); ``names`` as in
+    :func:`clip_rows`."""
     ordered = [entries[k] for k in sorted(entries)]
     index = "".join(json.dumps(e, sort_keys=True) + "\n" for e in ordered)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CLIP_COLUMNS, lineterminator="\n")
     w.writeheader()
-    for row in clip_rows(ordered):
+    for row in clip_rows(ordered, names):
         w.writerow({k: ("" if v is None else v) for k, v in row.items()})
     return index, buf.getvalue()
 
 
-def write_index(out, entries, *, inputs=()):
+def write_index(out, entries, *, inputs=(), names=None):
     """Write ``index.jsonl`` and ``clips.csv`` into ``out`` by the output rule (no link, no input)."""
-    index, table = index_texts(entries)
+    index, table = index_texts(entries, names)
     write_text(os.path.join(out, INDEX_NAME), index, inputs=inputs, label="index", within=out)
     write_text(os.path.join(out, CLIPS_NAME), table, inputs=inputs, label="clip table", within=out)
 

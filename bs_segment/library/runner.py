@@ -11,6 +11,7 @@ from ..errors import BSSegmentError
 from ..io._text import check_regular
 from ..output_files import Inputs, write_text
 from ..report import json_text
+from .behaviors import build_vocabulary, previous_names, write_vocabulary
 from .cluster import DaskClient, run_dask
 from .folder import check_out_folder, make_folders
 from .index import (INDEX_NAME, could_keep, entry_from_report, failed_entry, plain, previous_outcome, read_index,
@@ -47,7 +48,7 @@ class LibraryResult:
 
 def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides=None, jobs=None,
                 max_memory=None, dask=None, dask_timeout=10.0, retry_failed=False, progress=None, quiet=False,
-                runner=None, suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None):
+                runner=None, suffixes=TAKE_SUFFIXES, settings_extra=None, outputs=None, vocabulary=None):
     """Segment every take under ``sources`` into ``out`` (see the module docstring).
 
     Parameters
@@ -83,6 +84,11 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
     outputs : callable, optional
         ``outputs(take)``: further files (relative to ``out``) a finished take has made,
         which must exist for it to be skipped.
+    vocabulary : dict, optional
+        Keywords of :func:`.behaviors.build_vocabulary` (``penalty``, ``travel_weight``,
+        ``posture_weight``): how the clips of all takes are grouped into library behaviours
+        once every take is back (``clips.csv``'s ``library_behavior``, ``behaviors.csv``,
+        ``vocabulary.jsonl``). Not done when the run is interrupted.
 
     Returns
     -------
@@ -129,14 +135,14 @@ def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides
         return _run(takes, out, cluster, fps=fps, preset=preset, overrides=overrides, params=params,
                     jobs=jobs, max_memory=max_memory, explicit_budget=explicit_budget, retry_failed=retry_failed,
                     progress=progress, quiet=quiet, runner=runner, settings_extra=settings_extra,
-                    outputs=outputs, t_start=t_start)
+                    outputs=outputs, vocabulary=dict(vocabulary or {}), t_start=t_start)
     finally:
         if cluster is not None:
             cluster.close()
 
 
 def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memory, explicit_budget,
-         retry_failed, progress, quiet, runner, settings_extra, outputs, t_start):
+         retry_failed, progress, quiet, runner, settings_extra, outputs, vocabulary, t_start):
     os.makedirs(out, exist_ok=True)
     lock = _lock(out)
     stream = progress or sys.stderr
@@ -155,6 +161,8 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
                      f"{'their reports' if len(problems) != 1 else 'its report'} or done again\n")
         stream.flush()
     entries = dict(previous)
+    names, used = previous_names(out)
+    earlier = dict(names)
     settings = settings_key(preset, params, fps, settings_extra)
     meter = Progress(len(takes), stream, quiet)
     last_flush = [time.perf_counter()]
@@ -163,7 +171,7 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
 
     def flush(force=False):
         if force or time.perf_counter() - last_flush[0] >= FLUSH_SECONDS:
-            write_index(out, entries, inputs=inputs)
+            write_index(out, entries, inputs=inputs, names=names)
             last_flush[0] = time.perf_counter()
 
     def fail(take, library, error, kind="failed"):
@@ -236,6 +244,12 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
                 run_dask(pending, on_result, stop.check, cluster, max_memory if explicit_budget else None, params)
             else:
                 run_pool(pending, on_result, stop.check, jobs, max_memory, params)
+            flush(force=True)
+            stop.check()
+            vocab = build_vocabulary(out, entries, previous=earlier, used=used, **vocabulary)
+            write_vocabulary(out, vocab, inputs=inputs)
+            names.clear()
+            names.update(vocab.names)
     except (KeyboardInterrupt, Interrupted):
         result.interrupted = True
     finally:

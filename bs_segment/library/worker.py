@@ -1,4 +1,5 @@
-"""The per-take work, run in a worker process (or on a Dask worker): read, segment, report."""
+"""The per-take work, run in a worker process (or on a Dask worker): read, segment, report (with
+each clip's summary for the library's vocabulary, :func:`bs_segment.vocabulary.clip_summaries`)."""
 
 from __future__ import annotations
 
@@ -36,6 +37,7 @@ def segment_task(task):
     from ..io import hash_reads, read_motion
     from ..pipeline import segment
     from ..report import to_report
+    from ..vocabulary import clip_summaries
 
     sha = task.library.get("sha256")
     try:
@@ -48,7 +50,8 @@ def segment_task(task):
         t_read = time.perf_counter() - t0
         result = segment(motion, preset=task.preset, **task.overrides)
         return "ok", to_report(result, motion, source=task.rel, timing={"read": t_read},
-                               extra={"library": dict(task.library, sha256=sha)}), sha
+                               extra={"library": dict(task.library, sha256=sha),
+                                      "vocabulary": clip_summaries(motion, result.segments)}), sha
     except MemoryError:
         return "failed", "out of memory", sha
     except Exception as exc:  # noqa: BLE001 - any failure of one take is recorded, the run goes on
