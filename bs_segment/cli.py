@@ -1,4 +1,4 @@
-"""Command line: ``python -m bs_segment segment|evaluate|library|demo ...`` (also ``bs-segment``).
+"""Command line: ``python -m bs_segment segment|evaluate|library|similar|demo ...`` (also ``bs-segment``).
 
 Exit status 0 on success, 2 on bad input (one ``error:`` line on stderr, no traceback).
 Output files are written through a temporary file and a rename, so a failed run never
@@ -276,6 +276,47 @@ def cmd_library(args):
     return res.exit_status
 
 
+def _whole(text):
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"invalid whole number: {text!r}") from None
+
+
+def cmd_similar(args):
+    """The clips of other takes nearest one clip, as CSV on stdout."""
+    import csv
+
+    from .library.behaviors import read_vocabulary
+    import numpy as np
+
+    from .vocabulary import nearest_clips
+
+    if args.top < 1:
+        raise _UsageError(f"--top must be a whole number >= 1, got {args.top}")
+    lines = read_vocabulary(args.out)
+    mine = [k for k, e in enumerate(lines) if e.get("take") == args.take]
+    if not mine:
+        raise BSSegmentError(f"no take {args.take} in the library {args.out} (takes as in its clips.csv)")
+    at = [k for k in mine if lines[k].get("clip") == args.clip]
+    if not at:
+        clips = sorted(lines[k].get("clip") for k in mine)
+        raise BSSegmentError(f"{args.take} has no clip {args.clip} (clips {clips[0]}-{clips[-1]})")
+    i = at[0]
+    width = len(lines[i]["embedding"])
+    same = [k for k, e in enumerate(lines) if e.get("skeleton") == lines[i]["skeleton"]
+            and len(e["embedding"]) == width]
+    E = np.zeros((len(lines), width))
+    E[same] = [lines[k]["embedding"] for k in same]
+    others = [k for k in same if lines[k]["take"] != args.take]
+    w = csv.writer(sys.stdout, lineterminator="\n")
+    w.writerow(["take", "clip", "start", "end", "seconds", "distance", "library_behavior"])
+    for k, d in nearest_clips(E, i, others, top=args.top):
+        e = lines[k]
+        w.writerow([e["take"], e["clip"], e["start"], e["end"], e["seconds"], f"{d:.6g}", e["library_behavior"]])
+    return 0
+
+
 def build_parser():
     p = _Parser(prog="python -m bs_segment", description="Segment motion capture into behaviours (Behavior String).")
     p.add_argument("--version", action="version", version=f"bs_segment {__version__}")
@@ -321,6 +362,12 @@ def build_parser():
     lib.add_argument("--quiet", action="store_true", help="no progress on stderr")
     _add_params(lib)
     lib.set_defaults(func=cmd_library)
+    sim = sub.add_parser("similar", help="the clips of other takes most like one clip of a segmented library")
+    sim.add_argument("out", metavar="OUT", help="the library's output folder (bs-segment library --out)")
+    sim.add_argument("take", metavar="TAKE", help="the take as in clips.csv (e.g. sub/86_01.amc)")
+    sim.add_argument("clip", metavar="CLIP", type=_whole, help="the clip number as in clips.csv")
+    sim.add_argument("--top", type=_whole, default=5, metavar="N", help="how many clips (default: %(default)s)")
+    sim.set_defaults(func=cmd_similar)
     d = sub.add_parser("demo", help="run the whole pipeline on a generated take with known answers")
     d.add_argument("--seed", type=_seed, default=0)
     d.add_argument("--preset", choices=sorted(PRESETS), default="default")
@@ -334,7 +381,7 @@ def main(argv=None):
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
-            raise _UsageError("choose a command: segment, evaluate, library or demo")
+            raise _UsageError("choose a command: segment, evaluate, library, similar or demo")
         status = args.func(args)
         if sys.stdout is not None:
             sys.stdout.flush()      # a closed pipe shows here, not at exit

@@ -238,9 +238,9 @@ CASES = [
     ("unknown-preset", _take, ["segment", "take.csv", "--fps", "30", "--preset", "fast"],
      "argument --preset: invalid choice: 'fast' (choose from 'default', 'paper') (try --help)"),
     ("unknown-command", None, ["frobnicate"],
-     "argument command: invalid choice: 'frobnicate' (choose from 'segment', 'evaluate', 'library', 'demo') (try "
+     "argument command: invalid choice: 'frobnicate' (choose from 'segment', 'evaluate', 'library', 'similar', 'demo') (try "
      "--help)"),
-    ("no-command", None, [], "choose a command: segment, evaluate, library or demo (try --help)"),
+    ("no-command", None, [], "choose a command: segment, evaluate, library, similar or demo (try --help)"),
     ("too-few-frames", _write("s.csv",
      "1,2\n2,3\n3,4\n"), ["segment", "s.csv", "--fps", "30"], "too few frames to segment: 3 frames give 2 analysis "
      "samples (need at least 10)"),
