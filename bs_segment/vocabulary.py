@@ -15,8 +15,9 @@ their embeddings (the maximum mean discrepancy of their poses).
 
 Clips are then grouped by the criterion that groups clips within a take
 (``change_points.group_clips``): two groups are one behaviour while coding them together
-costs less than ``penalty`` more than coding them apart, the cost counted in seconds of
-clip: ``n_a n_b / (n_a + n_b) |m_a - m_b|^2`` (:func:`group_embeddings`). That is Ward's
+costs less than a penalty more than coding them apart, the cost counted in seconds of
+clip: ``n_a n_b / (n_a + n_b) |m_a - m_b|^2`` (:func:`group_embeddings`). The penalty is a
+share of the library's spread (:func:`spread`), as the take's is counted in its half-lives. That is Ward's
 criterion, which is *reducible*, so the greedy merges below the penalty are found by the
 nearest-neighbour chain in memory linear in the clips (Murtagh 1983), the same groups the
 greedy order gives.
@@ -36,7 +37,7 @@ from .change_points import RELATIVE_FLOOR, _median_sq_dists, _sq_dist
 from .errors import ParameterError
 
 __all__ = ["SUMMARY_SCHEMA", "skeleton_id", "clip_summaries", "embed_clips", "group_embeddings", "name_groups",
-           "nearest_clips", "typical_member", "rows_array", "LIBRARY_PENALTY", "TRAVEL_WEIGHT",
+           "nearest_clips", "typical_member", "spread", "library_groups", "rows_array", "LIBRARY_PENALTY", "TRAVEL_WEIGHT",
            "POSTURE_WEIGHT"]
 
 SUMMARY_SCHEMA = "bs_segment.clip_summary/1"
@@ -50,9 +51,10 @@ MAX_SAMPLES = 32
 N_LANDMARKS = 256
 #: Dimensions of the clips' embeddings kept (principal axes of the embeddings).
 MAX_DIMS = 64
-#: The default price of keeping two library behaviours apart, in seconds of clip times the
-#: squared distance of their embeddings (``bench/library.py --vocabulary`` chooses it).
-LIBRARY_PENALTY = 2.0
+#: The default price of keeping two library behaviours apart, as a share of the library's
+#: spread (:func:`spread`: what coding the whole library as one behaviour costs);
+#: ``bench/library.py --vocabulary`` chooses it.
+LIBRARY_PENALTY = 0.07
 #: Weight of the root's travel over the floor against one joint's.
 TRAVEL_WEIGHT = 16.0
 #: Weight of each posture block (the root's height; its tilt) against one joint's.
@@ -269,6 +271,23 @@ def embed_clips(clips, *, features, travel_weight=TRAVEL_WEIGHT, posture_weight=
     C = E - E.mean(axis=0)
     _, _, Vt = np.linalg.svd(C, full_matrices=False)
     return np.ascontiguousarray(C @ Vt[:int(min(dims, Vt.shape[0]))].T)
+
+
+def spread(E, sizes):
+    """What coding every clip as one behaviour costs: ``sum_i n_i |m_i - m|^2`` (``m`` the
+    size-weighted mean); the library's penalty is a share of it, so it means the same in a
+    library of ten takes and of a thousand (as the take's is counted in its half-lives)."""
+    E = np.asarray(E, dtype=np.float64)
+    w = np.asarray(sizes, dtype=np.float64)
+    if E.shape[0] == 0:
+        return 0.0
+    m = (E * w[:, None]).sum(axis=0) / w.sum()
+    return float((w * ((E - m) ** 2).sum(axis=1)).sum())
+
+
+def library_groups(E, sizes, *, penalty=LIBRARY_PENALTY):
+    """:func:`group_embeddings` with ``penalty`` a share of the clips' :func:`spread`."""
+    return group_embeddings(E, sizes, penalty=penalty * spread(E, sizes))
 
 
 def group_embeddings(E, sizes, *, penalty):

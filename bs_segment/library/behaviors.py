@@ -93,7 +93,8 @@ def _summaries(out, entry):
 def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRARY_PENALTY,
                      travel_weight=voc.TRAVEL_WEIGHT, posture_weight=voc.POSTURE_WEIGHT):
     """Group the clips of every segmented take of ``entries`` (index lines by take) into
-    library behaviours, one skeleton at a time, and name them (see the module docstring).
+    library behaviours, one skeleton at a time, and name them (see the module docstring);
+    ``penalty`` is a share of each skeleton's spread (:func:`bs_segment.vocabulary.spread`).
 
     A take whose report holds no clip summaries (written by an earlier version) has no library
     behaviour. Returns a :class:`Vocabulary`.
@@ -118,7 +119,7 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
         E = voc.embed_clips(clips, features=list(features), travel_weight=travel_weight,
                             posture_weight=posture_weight)
         sizes = np.array([clip["seconds"] for _, clip, _, _ in members], dtype=np.float64)
-        ids = voc.group_embeddings(E, sizes, penalty=penalty)
+        ids = voc.library_groups(E, sizes, penalty=penalty)
         keys = [(e["take"], clip["start"], clip["end"]) for e, clip, _, _ in members]
         names = voc.name_groups(keys, ids, previous, used=next_used)
         next_used |= set(names.values())

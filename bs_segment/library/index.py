@@ -28,7 +28,9 @@ def settings_key(preset, params, fps, extra=None):
     """What, besides the file, decides a take's result (compared for resuming); ``extra``: the
     runner's own settings (the Blender command's importer options)."""
     from .. import __version__
-    key = {"preset": preset, "params": plain(params), "fps": fps, "version": __version__}
+    from ..vocabulary import SUMMARY_SCHEMA
+    # the clip summaries' schema too: a report without them cannot join the library's vocabulary
+    key = {"preset": preset, "params": plain(params), "fps": fps, "version": __version__, "summary": SUMMARY_SCHEMA}
     if extra:
         key["runner"] = plain(extra)
     return key
@@ -71,7 +73,8 @@ def _identity(take, library):
     return {"path": take.path, "asf": take.asf, "sha256": library.get("sha256"),
             "asf_sha256": library.get("asf_sha256"), "size": library.get("size"), "preset": library["settings"]["preset"],
             "params": library["settings"]["params"], "fps_given": library["settings"]["fps"],
-            "version": library["settings"]["version"], **({"runner": library["settings"]["runner"]}
+            "version": library["settings"]["version"], "summary": library["settings"].get("summary"),
+            **({"runner": library["settings"]["runner"]}
                                                            if "runner" in library["settings"] else {})}
 
 
@@ -83,6 +86,7 @@ def _matches(entry, library, *, content=True):
             and entry.get("params") == library["settings"]["params"]
             and entry.get("fps_given") == library["settings"]["fps"]
             and entry.get("version") == library["settings"]["version"]
+            and entry.get("summary") == library["settings"].get("summary")
             and entry.get("runner") == library["settings"].get("runner"))
 
 
