@@ -1,11 +1,14 @@
 #!/usr/bin/env python3
 """Library benchmark: takes per minute of ``python -m bs_segment library`` with ``--jobs 1``,
-``--jobs 2`` and a Dask local cluster, on the same generated takes, in one run.
+``--jobs 2`` and a Dask local cluster, on the same generated takes, in one run; with
+``--vocabulary``, the library behaviours and ``similar`` on Human3.6M and CMU 86 beside a
+baseline, and the grouping's time and memory on 10,000 clips (``bench/library_vocabulary.py``).
 
 Run from the repository root::
 
     python3 bench/library.py                          # 40 takes of 2 minutes; jobs 1 and 2; Dask local (2 workers)
     python3 bench/library.py --takes 10 --seconds 60 --jobs 1,2,4 --no-dask
+    python3 bench/library.py --vocabulary             # ../shared/data: h36m, cmu86; segmentations cached in .cache/
 
 What is timed:
 
@@ -83,14 +86,38 @@ def _index(out):
         return fh.read()
 
 
+def vocabulary(args):
+    """The library vocabulary's figures (``--vocabulary``): see ``bench/library_vocabulary.py``."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import library_vocabulary as lv
+
+    cache = os.path.abspath(args.cache)
+    os.makedirs(cache, exist_ok=True)
+    lib = lv.h36m(os.path.join(args.data, "h36m"), os.path.join(cache, "h36m"), jobs=args.vocabulary_jobs)
+    lv.cmu(os.path.join(args.data, "cmu86"), os.path.join(cache, "cmu86"))
+    if args.scale_clips:
+        lv.scale(lib, args.scale_clips)
+    return 0
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--vocabulary", action="store_true",
+                   help="instead: the library vocabulary on Human3.6M and CMU 86 (ARI, precision at 5, the CMU "
+                        "walks) and its scale (bench/library_vocabulary.py)")
+    p.add_argument("--data", default=os.path.join(ROOT, "..", "shared", "data"), help="with --vocabulary: the data")
+    p.add_argument("--cache", default=os.path.join(ROOT, ".cache", "bench-library"),
+                   help="with --vocabulary: where the libraries are segmented (kept: a rerun reuses them)")
+    p.add_argument("--vocabulary-jobs", type=int, default=2, help="with --vocabulary: takes at once")
+    p.add_argument("--scale-clips", type=int, default=10000, help="with --vocabulary: clips of the scale run (0: none)")
     p.add_argument("--takes", type=int, default=40)
     p.add_argument("--seconds", type=float, default=120.0, help="length of each take")
     p.add_argument("--jobs", default="1,2", help="comma-separated --jobs values")
     p.add_argument("--dask-workers", type=int, default=2)
     p.add_argument("--no-dask", action="store_true", help="leave out the Dask local-cluster row")
     args = p.parse_args(argv)
+    if args.vocabulary:
+        return vocabulary(args)
     jobs = [int(j) for j in args.jobs.split(",") if j.strip()]
     dask = not args.no_dask
     if dask:
