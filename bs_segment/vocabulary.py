@@ -324,43 +324,58 @@ def group_embeddings(E, sizes, *, penalty):
     M = E.copy()
     sq = np.einsum("ij,ij->i", M, M)
     parent = np.arange(n)
-    active = np.ones(n, dtype=bool)   # neither merged away nor final
+    # rows of M still in play (neither merged away nor final) are rows[:live]; a group's row
+    # in M is where[group]; rows that left are swapped behind the live ones, so each step
+    # costs one product over the live rows
+    rows = np.arange(n)
+    where = np.arange(n)
+    live = n
     chain = []
-    while True:
+
+    def drop(g):
+        nonlocal live
+        k, last = where[g], live - 1
+        other = rows[last]
+        rows[k], rows[last] = other, g
+        where[other], where[g] = k, last
+        M[[k, last]] = M[[last, k]]
+        sq[[k, last]] = sq[[last, k]]
+        sizes_r[[k, last]] = sizes_r[[last, k]]
+        live -= 1
+
+    sizes_r = sizes  # sizes by row of M
+    while live > 0:
         if not chain:
-            left = np.flatnonzero(active)
-            if left.size == 0:
-                break
-            chain.append(int(left[0]))
+            chain.append(int(rows[0]))
         a = chain[-1]
-        active[a] = False
-        cand = np.flatnonzero(active)
-        active[a] = True
-        if cand.size == 0:
-            active[chain] = False
+        ka = where[a]
+        if live == 1:
+            drop(a)
             chain = []
             continue
-        d2 = np.maximum(sq[cand] + sq[a] - 2.0 * (M[cand] @ M[a]), 0.0)
-        cost = sizes[a] * sizes[cand] / (sizes[a] + sizes[cand]) * d2
+        d2 = sq[:live] + sq[ka] - 2.0 * (M[:live] @ M[ka])
+        np.maximum(d2, 0.0, out=d2)
+        cost = sizes_r[ka] * sizes_r[:live] / (sizes_r[ka] + sizes_r[:live]) * d2
+        cost[ka] = np.inf
         k = int(np.argmin(cost))
-        b, best = int(cand[k]), float(cost[k])
-        if len(chain) > 1:
-            prev = chain[-2]
-            c_prev = float(cost[np.searchsorted(cand, prev)])
-            if c_prev <= best:
-                b, best = prev, c_prev
+        best = float(cost[k])
+        b = int(rows[k])
+        if len(chain) > 1 and float(cost[where[chain[-2]]]) <= best:
+            b, best = chain[-2], float(cost[where[chain[-2]]])
         if not best < penalty:
-            active[chain] = False   # every group on the chain is as near as it will ever be
+            for g in chain:         # every group on the chain is as near as it will ever be
+                drop(g)
             chain = []
             continue
         if len(chain) > 1 and b == chain[-2]:
             chain = chain[:-2]
-            total = sizes[a] + sizes[b]
-            M[a] = (sizes[a] * M[a] + sizes[b] * M[b]) / total
-            sq[a] = M[a] @ M[a]
-            sizes[a] = total
-            active[b] = False
+            ka, kb = where[a], where[b]
+            total = sizes_r[ka] + sizes_r[kb]
+            M[ka] = (sizes_r[ka] * M[ka] + sizes_r[kb] * M[kb]) / total
+            sq[ka] = M[ka] @ M[ka]
+            sizes_r[ka] = total
             parent[b] = a
+            drop(b)
         else:
             chain.append(b)
     root = parent.copy()
