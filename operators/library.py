@@ -37,6 +37,10 @@ def add_arguments(p):
                    help="with --library: a .blend and a report per take (the sources' tree), index.jsonl, clips.csv")
     g.add_argument("--no-blend", action="store_true", help="with --library: write the reports only, no .blend files")
     g.add_argument("--retry-failed", action="store_true", help="with --library: try takes that failed before again")
+    g.add_argument("--assets", action="store_true",
+                   help="with --library: also write DIR/library_assets.blend, an asset library: every clip an "
+                        "Action asset in the catalogue of its library behaviour (add DIR under Preferences > File "
+                        "Paths > Asset Libraries)")
 
 
 def blend_name(rel):
@@ -158,7 +162,30 @@ def run(args, out, err, params):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}", file=out)
     for take, error in res.failed:
         print(f"  failed {take}: {error}", file=out)
+    if args.assets and not res.interrupted:
+        _assets(bpy, args, out_dir, out, err)
     if res.interrupted:
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
     return res.exit_status
 
+
+
+def _assets(bpy, args, out_dir, out, err):
+    """The asset library of the segmented library (:mod:`.asset_library`)."""
+    from .asset_library import ASSETS_NAME, write_asset_library
+    from .batch import BadInput
+    from ..bs_segment.library import read_index
+
+    entries = read_index(os.path.join(out_dir, "index.jsonl"))
+    if any(blend_name(rel) == ASSETS_NAME for rel in entries):
+        raise BadInput(f"a take's .blend would be {ASSETS_NAME}, the asset library's name: rename the take")
+    inputs = output_files.Inputs([e["path"] for e in entries.values()] +
+                                 sorted({e["asf"] for e in entries.values() if e.get("asf")}))
+    try:
+        clips, behaviors = write_asset_library(
+            bpy, out_dir, lambda task: _import_take(bpy, task, args),
+            lambda path: _save_copy(bpy, path, out_dir, inputs), inputs, progress=err)
+    except BSSegmentError as exc:
+        raise BadInput(str(exc)) from exc
+    print(f"asset library {os.path.join(out_dir, ASSETS_NAME)}: {clips} clip actions in {behaviors} catalogues",
+          file=out)

@@ -111,7 +111,7 @@ def test_library_writes_a_blend_and_a_report_per_take(bpy, library, tmp_path):
     r = _run(["--library", src / "90_01.amc", "--out", reports, "--no-blend"], tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert sorted(p.name for p in reports.iterdir() if not p.name.startswith(".")) == \
-        ["90_01.amc.json", "clips.csv", "index.jsonl"]
+        ["90_01.amc.json", "behaviors.csv", "clips.csv", "index.jsonl", "vocabulary.jsonl"]
 
 
 def test_library_bad_arguments_exit_2(bpy, library, tmp_path):

@@ -1,0 +1,119 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The library's clips as one Blender asset library (``--library SRC --out DIR --assets``).
+
+Once every take is segmented and the library behaviours are grouped, every segmented take is
+imported again (as the library command imported it) and each of its clips becomes an Action
+asset holding only its frames (keys inside the clip, the clip's ends evaluated; its frame
+range the clip's), in the catalogue of its library behaviour (``<skeleton>/L7``), tagged with
+its take, its seconds and its cycle. They are saved in ``DIR/ASSETS_NAME`` beside the
+catalogue file ``blender_assets.cats.txt``, so ``DIR`` added under *Preferences › File Paths
+› Asset Libraries* shows them in the Asset Browser, one catalogue per behaviour. Catalogue
+ids are derived from the skeleton and the behaviour's name, so a rerun keeps them.
+"""
+
+import csv
+import os
+import uuid
+
+from ..bs_segment import output_files
+from ..bs_segment.library import read_index
+from ..bs_segment.library.behaviors import BEHAVIORS_NAME
+from . import compat
+
+__all__ = ["ASSETS_NAME", "CATALOG_NAME", "catalog_id", "write_asset_library"]
+
+#: The asset library's .blend inside the output folder.
+ASSETS_NAME = "library_assets.blend"
+#: Blender's catalogue definition file, beside it.
+CATALOG_NAME = "blender_assets.cats.txt"
+_NAMESPACE = uuid.UUID("1b0e7c52-5a3c-4a4e-9d0c-6f2f8e3b9a10")
+
+
+def catalog_id(skeleton, name):
+    """The catalogue UUID of library behaviour ``name`` of ``skeleton`` (stable across runs)."""
+    return str(uuid.uuid5(_NAMESPACE, f"{skeleton}/{name}"))
+
+
+def _rows(path):
+    with open(path, encoding="utf-8", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _catalog_text(behaviors):
+    lines = ["# This is an Asset Catalog Definition file for Blender.", "#",
+             "# Written by Behavior String: one catalogue per library behaviour.", "", "VERSION 1", ""]
+    for b in behaviors:
+        path = f"{b['skeleton']}/{b['library_behavior']}"
+        lines.append(f"{catalog_id(b['skeleton'], b['library_behavior'])}:{path}:{path.replace('/', '-')}")
+    return "\n".join(lines) + "\n"
+
+
+def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=None):
+    """Build and save the asset library of the segmented library in ``out_dir``.
+
+    ``import_take(task)`` imports one take into the open (empty) file and returns its armature;
+    ``save_copy(path)`` saves the open file there by the output rule. Returns ``(clips,
+    behaviours)`` written. A take that no longer imports is left out (named on ``progress``).
+    """
+    from .clips import _clip_keys, _set_keys
+    from ..bs_segment.library.worker import Task
+
+    entries = read_index(os.path.join(out_dir, "index.jsonl"))
+    clips = _rows(os.path.join(out_dir, "clips.csv"))
+    behaviors = _rows(os.path.join(out_dir, BEHAVIORS_NAME))
+    skeleton = {b["library_behavior"]: b["skeleton"] for b in behaviors}
+    by_take = {}
+    for row in clips:
+        if row.get("library_behavior"):
+            by_take.setdefault(row["take"], []).append(row)
+    made = 0
+    bpy.ops.wm.read_homefile(use_empty=True)
+    for take in sorted(by_take):
+        e = entries.get(take)
+        if e is None or e.get("status") != "ok":
+            continue
+        task = Task(path=e["path"], rel=take, asf=e.get("asf"), fps=None, preset=e["preset"], overrides={})
+        before = {"objects": set(bpy.data.objects), "actions": set(bpy.data.actions),
+                  "armatures": set(bpy.data.armatures)}
+        try:
+            obj = import_take(task)
+        except Exception as exc:  # noqa: BLE001 - one take that no longer imports is left out
+            if progress is not None:
+                progress.write(f"warning: asset library: {take} left out ({' '.join(str(exc).split())})\n")
+            continue
+        source = obj.animation_data.action if obj.animation_data else None
+        fcurves = compat.action_fcurves(source, compat.object_slot(obj))
+        stem = os.path.splitext(take)[0]
+        for row in by_take[take]:
+            start, end = int(row["start"]), int(row["end"])
+            name = row["library_behavior"]
+            action, _slot, new_curves = compat.new_action_for(obj.name, f"{stem} clip {row['clip']} {name}")
+            for fc in fcurves:
+                dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, fc.group.name if fc.group else "")
+                dst.extrapolation = fc.extrapolation
+                _set_keys(dst, _clip_keys(fc, start, end))
+            action.use_frame_range = True
+            action.frame_start = start
+            action.frame_end = max(end, start + 1)
+            action.use_fake_user = True
+            action.asset_mark()
+            data = action.asset_data
+            data.catalog_id = catalog_id(skeleton[name], name)
+            data.description = (f"{name}: clip {row['clip']} of {take}, frames {start}-{end}, {row['seconds']} s"
+                                + (f", cycle {row['cycle_seconds']} s" if row.get("cycle_seconds") else ""))
+            for tag in (f"take:{take}", f"seconds:{float(row['seconds']):.1f}",
+                        f"cycle:{float(row['cycle_seconds']):.2f}" if row.get("cycle_seconds") else "cycle:none",
+                        f"behavior:{name}"):
+                data.tags.new(tag, skip_if_exists=True)
+            made += 1
+        # only the clip actions stay: the imported rig, its data and its action go
+        for kind in ("objects", "armatures"):
+            for block in [b for b in getattr(bpy.data, kind) if b not in before[kind]]:
+                getattr(bpy.data, kind).remove(block)
+        if source is not None and source not in before["actions"]:
+            bpy.data.actions.remove(source)
+    output_files.write_text(os.path.join(out_dir, CATALOG_NAME), _catalog_text(behaviors), inputs=inputs,
+                            label="asset catalogues", within=out_dir)
+    save_copy(os.path.join(out_dir, ASSETS_NAME))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    return made, len(behaviors)
