@@ -534,3 +534,32 @@ def test_library_segments_every_take_into_one_blend_each(installed):
         assert json.loads((out / e["report"]).read_text())["cuts"] == e["cuts"]
     r = installed.run(["-c", "bs_segment", "--library", inner(src), "--out", inner(out)])
     assert "0 segmented, 3 skipped, 1 failed" in r.stdout, r.describe()
+
+
+def test_library_assets_open_in_the_real_binary(installed):
+    """--assets: one asset-library .blend, read back by the real binary: an Action asset per clip
+    in its library behaviour's catalogue, its frames only, tagged with its take."""
+    import csv
+
+    from bs_segment.synthetic import write_synthetic_library
+
+    d = installed.folder / "assets"
+    src, out = d / "src", d / "out"
+    write_synthetic_library(src, n_takes=2, seconds=24.0, seed=41)
+    inner = installed.blender.inner
+    r = installed.run(["-c", "bs_segment", "--library", inner(src), "--out", inner(out), "--no-blend", "--assets"])
+    assert r.returncode == 0, r.describe()
+    assert "asset library" in r.stdout, r.describe()
+    clips = list(csv.DictReader((out / "clips.csv").open()))
+    cats = {line.split(":")[0]: line.split(":")[1] for line in (out / "blender_assets.cats.txt").read_text().splitlines()
+            if line and not line.startswith(("#", "VERSION"))}
+    rb = installed.python("assets_readback.py", [], blend=out / "library_assets.blend")
+    assert rb.returncode == 0, rb.describe()
+    back = rb.json_after("BSSEG_ASSETS")
+    assert back["objects"] == 0 and len(back["actions"]) == len(clips)
+    by_name = {a["name"]: a for a in back["actions"]}
+    for c in clips:
+        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {c['library_behavior']}"]
+        assert a["asset"] and cats[a["catalog"]].endswith("/" + c["library_behavior"])
+        assert a["range"] == [int(c["start"]), int(c["end"])] == a["keys"]
+        assert f"take:{c['take']}" in a["tags"]
