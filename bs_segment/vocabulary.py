@@ -34,10 +34,11 @@ import hashlib
 import numpy as np
 
 from .change_points import RELATIVE_FLOOR, _median_sq_dists, _sq_dist
+from .clips import joint_groups
 from .errors import ParameterError
 
 __all__ = ["SUMMARY_SCHEMA", "skeleton_id", "clip_summaries", "embed_clips", "group_embeddings", "name_groups",
-           "nearest_clips", "typical_member", "spread", "library_groups", "rows_array", "LIBRARY_PENALTY", "TRAVEL_WEIGHT",
+           "nearest_clips", "typical_member", "spread", "library_groups", "name_number", "rows_array", "LIBRARY_PENALTY", "TRAVEL_WEIGHT",
            "POSTURE_WEIGHT"]
 
 SUMMARY_SCHEMA = "bs_segment.clip_summary/1"
@@ -154,13 +155,6 @@ def _posture(root):
     return np.hstack([(P @ up)[:, None], local_up])
 
 
-def _joint_groups(names):
-    groups = {}
-    for i, name in enumerate(names):
-        groups.setdefault(name.rsplit(".", 1)[0], []).append(i)
-    return list(groups.values())
-
-
 def _whiten(R, groups):
     """``(Z, blocks)``: ``R`` centred, each group whitened by the rows' own covariance
     (``change_points.standardize``, with the same floor), float32 to halve the memory;
@@ -220,7 +214,7 @@ def embed_clips(clips, *, features, travel_weight=TRAVEL_WEIGHT, posture_weight=
         if c.get("root") is not None:
             R[at:at + k, width - 7:] = np.asarray(c["root"], dtype=np.float64).reshape(k, 7)
         at += k
-    groups = _joint_groups(features)
+    groups = joint_groups(features)
     weights = [1.0] * len(groups)
     if any_travel:
         groups.append([p, p + 1])
@@ -417,11 +411,11 @@ def name_groups(keys, ids, previous, *, used=()):
             overlap[(g, name)] = overlap.get((g, name), 0) + 1
     names = {}
     taken = set()
-    for (g, name), count in sorted(overlap.items(), key=lambda kv: (-kv[1], _number(kv[0][1]), kv[0][0])):
+    for (g, name), count in sorted(overlap.items(), key=lambda kv: (-kv[1], name_number(kv[0][1]), kv[0][0])):
         if g not in names and name not in taken:
             names[g] = name
             taken.add(name)
-    top = max([_number(x) for x in list(used) + list(previous.values())] + [0])
+    top = max([name_number(x) for x in list(used) + list(previous.values())] + [0])
     for g in sorted(set(ids), key=ids.index):
         if g not in names:
             top += 1
@@ -429,7 +423,8 @@ def name_groups(keys, ids, previous, *, used=()):
     return names
 
 
-def _number(name):
+def name_number(name):
+    """The number of a library behaviour's name (``L7`` -> 7; 0 for any other name)."""
     try:
         return int(str(name)[1:]) if str(name).startswith("L") else 0
     except ValueError:

@@ -125,7 +125,7 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
         next_used |= set(names.values())
         for key, g in zip(keys, ids):
             result.names[key] = names[g]
-        for g in sorted(set(ids), key=lambda g: voc._number(names[g])):
+        for g in sorted(set(ids), key=lambda g: voc.name_number(names[g])):
             rows = [k for k, i in enumerate(ids) if i == g]
             typical = members[voc.typical_member(E, rows, sizes)]
             cycles = [members[k][1]["cycle_seconds"] for k in rows if members[k][1]["cycle_seconds"] is not None]
@@ -139,7 +139,7 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
                                  "start": clip["start"], "end": clip["end"], "seconds": clip["seconds"],
                                  "skeleton": skeleton, "library_behavior": result.names[key],
                                  "embedding": [round(float(v), 6) for v in row]})
-    result.behaviors.sort(key=lambda b: voc._number(b["library_behavior"]))
+    result.behaviors.sort(key=lambda b: voc.name_number(b["library_behavior"]))
     return result
 
 
