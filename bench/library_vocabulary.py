@@ -15,9 +15,9 @@
   shipped defaults; whether the clips whose ground truth is mostly ``walk`` share one library
   behaviour.
 * Scale: ``--scale-clips`` clips (Human3.6M clips' summaries, each copied with noise) embedded
-  and grouped: seconds and peak memory (tracemalloc) at a quarter, a half and all of them,
-  beside the greedy merge of ``change_points.group_clips`` (its g x g cost matrix) on the
-  quarter.
+  and grouped: seconds, then peak memory (tracemalloc, in a second pass) at a quarter, a half
+  and all of them, beside the greedy merge of ``change_points.group_clips`` (its g x g cost
+  matrix) on the quarter, its clips given as half-second samples of their embeddings.
 """
 
 from __future__ import annotations
@@ -275,26 +275,31 @@ def scale(lib, n_clips, *, seed=0):
     sizes = lib.sizes[pick]
     print(f"{'clips':>6} {'samples':>8} {'embed s':>8} {'group s':>8} {'groups':>6} {'peak MB':>8}")
     for n in (n_clips // 4, n_clips // 2, n_clips):
-        tracemalloc.start()
         t = time.perf_counter()
         E = voc.embed_clips(clips[:n], features=lib.features)
         t_embed = time.perf_counter() - t
         ids = voc.library_groups(E, sizes[:n])
-        absolute = voc.LIBRARY_PENALTY * voc.spread(E, sizes[:n])
         t_group = time.perf_counter() - t - t_embed
+        absolute = voc.LIBRARY_PENALTY * voc.spread(E, sizes[:n])
+        del E
+        # the memory in a second pass: tracing every allocation slows the small ones many times
+        tracemalloc.start()
+        traced = voc.library_groups(voc.embed_clips(clips[:n], features=lib.features), sizes[:n])
         peak = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
         samples = sum(len(c["rows"]) for c in clips[:n])
-        print(f"{n:6d} {samples:8d} {t_embed:8.1f} {t_group:8.1f} {len(set(ids)):6d} {peak:8.0f}")
+        same = "" if traced == ids else "  (the traced pass grouped differently)"
+        print(f"{n:6d} {samples:8d} {t_embed:8.1f} {t_group:8.1f} {len(set(ids)):6d} {peak:8.0f}{same}")
         if n == n_clips // 4:
-            quarter = (E, n, absolute)
+            quarter = (voc.embed_clips(clips[:n], features=lib.features), n, absolute)
     E, n, absolute = quarter
     reps = np.maximum(1, np.round(sizes[:n] * 2).astype(int))    # half-second samples of each clip
     phi = np.repeat(E, reps, axis=0)
-    tracemalloc.start()
     t = time.perf_counter()
     base = group_clips(phi, np.r_[0, np.cumsum(reps)], penalty=absolute * 2)
     wall = time.perf_counter() - t
+    tracemalloc.start()
+    group_clips(phi, np.r_[0, np.cumsum(reps)], penalty=absolute * 2)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     print(f"baseline change_points.group_clips (greedy, g x g matrix) on {n} clips: {wall:.1f} s, peak {peak:.0f} MB, "
