@@ -8,7 +8,11 @@ to ``OUT/<path relative to the sources' common folder>.json``; the run keeps
 - ``OUT/index.jsonl``: one line per take (schema ``bs_segment.library/1``), sorted by take:
   its path, content hashes, frames, fps, preset and parameters, cuts and clips, or, for
   a take that failed, its one-line error;
-- ``OUT/clips.csv``: one row per clip of every take (:data:`CLIP_COLUMNS`).
+- ``OUT/clips.csv``: one row per clip of every take (:data:`CLIP_COLUMNS`), with its
+  ``library_behavior``;
+- ``OUT/behaviors.csv`` and ``OUT/vocabulary.jsonl``: the library behaviours, the clips of
+  every take of one skeleton grouped once every take is back (:mod:`.behaviors`,
+  :mod:`bs_segment.vocabulary`), and each clip's embedding (``bs-segment similar``).
 
 Rules:
 
@@ -39,7 +43,7 @@ Rules:
 Modules: :mod:`.takes` (finding takes), :mod:`.memory` (sizes and estimates), :mod:`.worker`
 (one take's work), :mod:`.index` (index, clip table, resume), :mod:`.folder` (the output folder's rule),
 :mod:`.progress`, :mod:`.stop` (Ctrl-C), :mod:`.lock`, :mod:`.pool` (the process pool), :mod:`.cluster` (Dask) and
-:mod:`.runner` (:func:`run_library`).
+:mod:`.behaviors` (library behaviours) and :mod:`.runner` (:func:`run_library`).
 """
 
 from __future__ import annotations
