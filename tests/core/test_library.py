@@ -245,6 +245,10 @@ def test_dask_local_cluster_equals_the_process_pool(library, tmp_path):
     assert "6 segmented, 0 skipped, 1 failed" in r.stdout
     assert (dask / "index.jsonl").read_text() == (pool / "index.jsonl").read_text()
     assert (dask / "clips.csv").read_text() == (pool / "clips.csv").read_text()
+    # the library behaviours are grouped once the takes are back: the same names either way
+    assert all(r["library_behavior"] for r in csv.DictReader((dask / "clips.csv").open()))
+    for name in ("behaviors.csv", "vocabulary.jsonl"):
+        assert (dask / name).read_text() == (pool / name).read_text()
     for rep in pool.rglob("*.amc.json"):
         a, b = json.loads(rep.read_text()), json.loads((dask / rep.relative_to(pool)).read_text())
         a.pop("timing_s"), b.pop("timing_s")
