@@ -160,6 +160,8 @@ def _run(argv, out):
     if args.library:
         from . import library
         return library.run(args, out, sys.stderr, _params(args))
+    if args.assets:
+        raise BadInput("--assets is for --library SRC --out DIR (the asset library of a segmented library)")
     if (args.save or args.save_as) and args.dry_run:
         raise BadInput("--save and --dry-run exclude each other")
     if args.blend is not None and not os.path.isfile(args.blend):

@@ -75,3 +75,10 @@ def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, tmp_path):
         assert a["curves"] > 0 and a["keys"] == [start, end]     # its frames only
         assert f"take:{c['take']}" in a["tags"] and f"seconds:{float(c['seconds']):.1f}" in a["tags"]
         assert f"cycle:{float(c['cycle_seconds']):.2f}" in a["tags"]
+
+
+def test_assets_without_library_exits_2_with_one_line(bpy, tmp_path):
+    r = _run(["--assets"], tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert [line for line in r.stderr.splitlines() if "error" in line] == [
+        "bs_segment: error: --assets is for --library SRC --out DIR (the asset library of a segmented library)"]
