@@ -120,6 +120,32 @@ def test_names_stay_when_a_take_is_added(library, tmp_path):
     assert all(r["library_behavior"] == name_of[true_behavior(labels, r)] for r in new)
 
 
+def test_a_library_written_before_library_behaviours_is_taken_up(library, tmp_path):
+    """An older run's folder (its clip table without library_behavior, its index and reports
+    without clip summaries) is the library's own: its takes are segmented again, then grouped."""
+    src, out, _ = library
+    import shutil
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    (old / "behaviors.csv").unlink()
+    (old / "vocabulary.jsonl").unlink()
+    rows = (old / "clips.csv").read_text().splitlines()
+    (old / "clips.csv").write_text("".join(line.rsplit(",", 1)[0] + "\n" for line in rows))
+    lines = [json.loads(x) for x in (old / "index.jsonl").read_text().splitlines()]
+    for e in lines:
+        e.pop("summary")
+    (old / "index.jsonl").write_text("".join(json.dumps(e, sort_keys=True) + "\n" for e in lines))
+    for rep in old.rglob("*.amc.json"):
+        data = json.loads(rep.read_text())
+        data.pop("vocabulary")
+        data["library"]["settings"].pop("summary")
+        rep.write_text(json.dumps(data))
+    r = bs("library", src, "--out", old, "--jobs", "2", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert f"{len(TAKES)} segmented, 0 skipped" in r.stdout
+    assert table(old / "clips.csv") == table(out / "clips.csv")
+
+
 def test_a_second_skeleton_forms_its_own_groups(library, tmp_path):
     src, _, labels = library
     import shutil

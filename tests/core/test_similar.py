@@ -30,10 +30,15 @@ def test_similar_lists_the_nearest_clips_of_other_takes(library):
     (["{out}", "a/91_01.amc", "x"], "argument CLIP: invalid"),
     (["{out}", "a/91_01.amc", "0", "--top", "0"], "--top must be a whole number >= 1"),
     (["{src}", "a/91_01.amc", "0"], "no library vocabulary"),
+    (["{damaged}", "a/91_01.amc", "0"], "vocabulary.jsonl: line 2 is not the library's vocabulary"),
 ])
-def test_similar_bad_arguments_exit_2_with_one_line(library, args, message):
+def test_similar_bad_arguments_exit_2_with_one_line(library, args, message, tmp_path):
     src, out, _ = library
-    r = bs("similar", *[a.format(out=out, src=src) for a in args])
+    damaged = tmp_path / "damaged"
+    damaged.mkdir()
+    first = (out / "vocabulary.jsonl").read_text().splitlines()[0]
+    (damaged / "vocabulary.jsonl").write_text(first + "\n{\"torn\": \n")
+    r = bs("similar", *[a.format(out=out, src=src, damaged=damaged) for a in args])
     assert r.returncode == 2
     assert r.stdout == ""
     assert len(r.stderr.splitlines()) == 1 and message in r.stderr, r.stderr
