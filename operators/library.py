@@ -9,7 +9,8 @@ markers, NLA tracks, stored results) and saves ``DIR/<take>.blend`` (through a t
 file and a rename), unless ``--no-blend``. The reports, ``index.jsonl``, ``clips.csv``,
 resume, failure and Ctrl-C rules are the core's library command's
 (:func:`bs_segment.library.run_library`), which this module hands a runner that works in
-this process, one take after another.
+this process, one take after another; each report holds its clips' summaries, so the library
+behaviours (``behaviors.csv``) are grouped once every take is done, as on the command line.
 """
 
 import os
@@ -19,6 +20,7 @@ from ..bs_segment.errors import BSSegmentError
 from ..bs_segment.library import run_library
 from ..bs_segment.library.folder import make_folders
 from ..bs_segment.library.worker import one_line
+from ..bs_segment.vocabulary import clip_summaries
 
 __all__ = ["BLEND_SUFFIXES", "add_arguments", "run", "blend_name"]
 
@@ -35,6 +37,10 @@ def add_arguments(p):
                    help="with --library: a .blend and a report per take (the sources' tree), index.jsonl, clips.csv")
     g.add_argument("--no-blend", action="store_true", help="with --library: write the reports only, no .blend files")
     g.add_argument("--retry-failed", action="store_true", help="with --library: try takes that failed before again")
+    g.add_argument("--assets", action="store_true",
+                   help="with --library: also write DIR/library_assets.blend, an asset library: every clip an "
+                        "Action asset in the catalogue of its library behaviour (add DIR under Preferences > File "
+                        "Paths > Asset Libraries)")
 
 
 def blend_name(rel):
@@ -107,6 +113,7 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
         report = dict(_py(outcome.report))
         report["source"] = task.rel
         report["library"] = dict(task.library)
+        report["vocabulary"] = clip_summaries(outcome.motion, outcome.result.segments)
         if not args.no_blend:
             _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)), out_dir, inputs)
         return "ok", report
@@ -155,7 +162,30 @@ def run(args, out, err, params):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}", file=out)
     for take, error in res.failed:
         print(f"  failed {take}: {error}", file=out)
+    if args.assets and not res.interrupted:
+        _assets(bpy, args, out_dir, out, err)
     if res.interrupted:
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
     return res.exit_status
 
+
+
+def _assets(bpy, args, out_dir, out, err):
+    """The asset library of the segmented library (:mod:`.asset_library`)."""
+    from .asset_library import ASSETS_NAME, write_asset_library
+    from .batch import BadInput
+    from ..bs_segment.library import read_index
+
+    entries = read_index(os.path.join(out_dir, "index.jsonl"))
+    if any(blend_name(rel) == ASSETS_NAME for rel in entries):
+        raise BadInput(f"a take's .blend would be {ASSETS_NAME}, the asset library's name: rename the take")
+    inputs = output_files.Inputs([e["path"] for e in entries.values()] +
+                                 sorted({e["asf"] for e in entries.values() if e.get("asf")}))
+    try:
+        clips, behaviors = write_asset_library(
+            bpy, out_dir, lambda task: _import_take(bpy, task, args),
+            lambda path: _save_copy(bpy, path, out_dir, inputs), inputs, progress=err)
+    except BSSegmentError as exc:
+        raise BadInput(str(exc)) from exc
+    print(f"asset library {os.path.join(out_dir, ASSETS_NAME)}: {clips} clip actions in {behaviors} catalogues",
+          file=out)
