@@ -1,7 +1,7 @@
 """Clips and behaviours of a motion by the kernel criterion (``change_points.py``).
 
 The rows the criterion sees are the pose, each joint whitened, beside the root's travel over
-the floor; the cuts are the least penalised segmentation at the analysis rate (or exactly
+the floor and its height; the cuts are the least penalised segmentation at the analysis rate (or exactly
 ``n_cuts`` of them, or the caller's), each placed at the source rate; clips coded more
 cheaply together than apart are one behaviour, named by the key word covering most of it.
 """
@@ -14,7 +14,7 @@ from .change_points import (cuts_for_count, group_clips, half_life, kernel_featu
                             standardize)
 from .cuts import Behavior, Segment, covering_word
 from .errors import ParameterError
-from .features import travel_features
+from .features import height_features, travel_features
 
 __all__ = ["kernel_segments", "cut_features", "joint_groups", "MAX_CLIP_SECONDS"]
 
@@ -32,7 +32,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
     source rate, then clips grouped by the same cost."""
     n, fps = X.shape[0], motion.fps
-    Z, blocks, weights = cut_features(motion, X, groups, travel_weight=p["travel_weight"])
+    Z, blocks, weights = cut_features(motion, X, groups, body_weight=p["body_weight"])
     phi, _ = kernel_features(Z[::step], blocks, weights)
     afps = fps / step
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
@@ -89,24 +89,32 @@ REFINE_CORE_SECONDS = 10.0
 REFINE_GAP_SECONDS = 0.25
 
 
-def cut_features(motion, X, groups, *, travel_weight):
+def cut_features(motion, X, groups, *, body_weight):
     """``(Z, blocks, weights)``: the rows the cut criterion sees, the columns of each joint
     and the weight of each in the kernel (``change_points.kernel_features``).
 
     The pose with each joint whitened (``change_points.standardize``), one block of weight 1
-    per joint; beside it, when the motion has a travelling root, the root's travel over the
-    floor (speed and turn rate, ``features.travel_features``), standardised, one block of
-    weight ``travel_weight`` and scaled so its distances weigh as much against the pose's
-    (for ``refine_cuts``)."""
+    per joint; beside it, how the whole body moves and stands, which the root-less pose does
+    not say: the root's travel over the floor (speed and turn rate,
+    ``features.travel_features``) and its height (``features.height_features``: standing,
+    crouching, a chair, the floor). Each is standardised, one block of weight
+    ``body_weight``, and scaled so its distances weigh as much against the pose's (for
+    ``refine_cuts``)."""
     Z, blocks = standardize(X, groups, blocks=True)
     weights = [1.0] * len(blocks)
-    travel = travel_features(motion) if travel_weight > 0 else None
-    if travel is None:
+    if body_weight <= 0:
         return Z, blocks, weights
-    sd = travel.std(axis=0)
-    keep = sd > 0
-    if not keep.any():
-        return Z, blocks, weights
-    T = (travel[:, keep] - travel[:, keep].mean(axis=0)) / sd[keep]
-    blocks = blocks + [list(range(Z.shape[1], Z.shape[1] + T.shape[1]))]
-    return np.hstack([Z, np.sqrt(travel_weight) * T]), blocks, weights + [float(travel_weight)]
+    parts = [Z]
+    at = Z.shape[1]
+    for body in (travel_features(motion), height_features(motion)):
+        if body is None:
+            continue
+        sd = body.std(axis=0)
+        keep = sd > 1e-9 * max(float(np.abs(body).max()), 1.0)
+        if not keep.any():
+            continue
+        parts.append(np.sqrt(body_weight) * (body[:, keep] - body[:, keep].mean(axis=0)) / sd[keep])
+        blocks = blocks + [list(range(at, at + int(keep.sum())))]
+        weights = weights + [float(body_weight)]
+        at += int(keep.sum())
+    return (np.hstack(parts) if len(parts) > 1 else Z), blocks, weights

@@ -29,7 +29,8 @@ from .motion import Motion
 from .rotations import (continuous_quat, euler_xyz_from_quat, quat_from_axis_angle, quat_from_euler, quat_multiply,
                         rotvec_from_quat)
 
-__all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step", "travel_features"]
+__all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step", "travel_features", "height_features",
+           "root_translation"]
 
 ROTATIONS = ("euler", "unwrap", "expmap")
 
@@ -129,27 +130,32 @@ def travel_features(motion: Motion):
     The pose leaves the root out (where the performer stands and faces says nothing about
     what they do), but how fast the root goes across the floor and how fast it turns do not
     depend on where or which way: a walk travels, a punch stands, a walk that turns round
-    slows and turns. *Up* is the axis along which the root's translation spreads least
-    (a floor is a plane); speed is in translation units per second, the turn rate in
+    slows and turns. *Up* is the reader's (``motion.meta["up"]``, see :func:`height_features`)
+    or, without one, the axis along which the root's translation spreads least (a floor is a
+    plane); speed is in translation units per second, the turn rate in
     degrees per second about up, both averaged over ``TRAVEL_SMOOTH_SECONDS``. None when
-    the motion has no root translation and rotation, or its root does not spread over a
-    plane (nothing travels).
+    the motion has no root translation and rotation, or its root never moves across the
+    floor (or, without an up, does not spread over a plane).
     """
     if motion.n_frames < 3:
         return None
-    trans = next((j for j in motion.joints if j.is_root and j.kind == "translation" and len(j.channels) == 3), None)
+    trans = root_translation(motion)
     rot = next((j for j in motion.joints if j.is_root and j.kind in ("euler", "quaternion", "axis_angle")), None)
     if trans is None or rot is None:
         return None
     P = motion.values[:, list(trans.channels)].astype(np.float64)
     if not np.all(np.isfinite(P)):
         return None
-    spread, axes = np.linalg.eigh(np.cov(P, rowvar=False))  # ascending
-    if spread[1] <= 0.0 or spread[1] < MIN_FLOOR_SPREAD ** 2 * max(spread[0], 0.0):
-        return None
-    up = axes[:, 0]
+    up = _up(motion)
+    if up is None:  # no convention: the floor is the plane the root spreads over
+        spread, axes = np.linalg.eigh(np.cov(P, rowvar=False))  # ascending
+        if spread[1] <= 0.0 or spread[1] < MIN_FLOOR_SPREAD ** 2 * max(spread[0], 0.0):
+            return None
+        up = axes[:, 0]
     step = np.diff(P, axis=0)
     across = np.linalg.norm(step - np.outer(step @ up, up), axis=1) * motion.fps
+    if not across.max() > 1e-9 * max(float(np.abs(P).max()), 1.0):  # it never leaves its place
+        return None
     q = continuous_quat(joint_quat(motion, rot))
     turn = rotvec_from_quat(quat_multiply(q[1:], q[:-1] * np.array([1.0, -1.0, -1.0, -1.0]))) @ up
     rate = np.degrees(turn) * motion.fps
@@ -163,3 +169,37 @@ def travel_features(motion: Motion):
         out = np.stack([np.convolve(pad[:, c], kernel, mode="valid") for c in range(2)], axis=1)
     out[:, 1] = np.abs(out[:, 1])
     return out
+
+
+def root_translation(motion: Motion):
+    """The root's translation joint (three channels), or None."""
+    return next((j for j in motion.joints if j.is_root and j.kind == "translation" and len(j.channels) == 3), None)
+
+
+def height_features(motion: Motion):
+    """The root's height along the motion's up axis, per frame ``(n, 1)``, or None.
+
+    Where the body's weight is carried says what joint rotations alone do not: standing, a
+    crouch, a chair and the floor put the pelvis at different heights whatever the arms do.
+    *Up* is ``motion.meta["up"]``, a vector in the root translation's frame, which the
+    readers set from their format's convention (BVH and ASF/AMC: +Y; Blender: the world's +Z
+    seen from the root bone's rest frame); without it, or without a root translation, None
+    (which way is up cannot be told from the motion: a sit-down moves the pelvis down and
+    forward as much as a walk moves it across)."""
+    up = _up(motion)
+    trans = root_translation(motion)
+    if up is None or trans is None:
+        return None
+    h = motion.values[:, list(trans.channels)] @ up
+    return h[:, None] if np.all(np.isfinite(h)) else None
+
+
+def _up(motion: Motion):
+    """``motion.meta["up"]`` as a unit 3-vector, or None where it is missing or unusable."""
+    up = motion.meta.get("up") if motion.meta else None
+    if up is None:
+        return None
+    up = np.asarray(up, dtype=np.float64)
+    if up.shape != (3,) or not np.all(np.isfinite(up)) or np.linalg.norm(up) == 0:
+        return None
+    return up / np.linalg.norm(up)

@@ -66,7 +66,7 @@ def cmu_like_motion(values, fps, frame_start=1, source=None):
         joints.append(Joint(bone, "euler", tuple(range(col, col + len(dofs))), order=dofs.upper()))
         col += len(dofs)
     return Motion(values=values, channels=channels, joints=joints, fps=fps, frame_start=frame_start,
-                  source=source, meta={"format": "synthetic"})
+                  source=source, meta={"format": "synthetic", "up": (0.0, 1.0, 0.0)})
 
 
 def _behaviour(rng, n_ch):

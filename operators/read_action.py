@@ -140,6 +140,7 @@ def read_motion(source, *, bones=None):
         by_path[(fc.data_path, fc.array_index)] = fc
 
     columns, names, joints, used, skipped = [], [], [], [], []
+    meta = {}
 
     def add(block, channel_names):
         """Append ``block``'s columns; returns their indices."""
@@ -176,6 +177,7 @@ def read_motion(source, *, bones=None):
                 block = _sampled(curves, list(pbone.location), frames)
                 joints.append(Joint(pbone.name + ".location", "translation",
                                     add(block, [pbone.name + s for s in (".lx", ".ly", ".lz")]), is_root=True))
+                meta["up"] = _up_in_bone_frame(obj, pbone)
 
     if not joints:
         raise ReadError(f"Action '{source.action.name}' has no rotation F-curves for the bones of '{obj.name}'")
@@ -186,8 +188,16 @@ def read_motion(source, *, bones=None):
         raise MotionError(f"Action '{source.action.name}' spans {n} frame(s); too few to segment")
     values = np.concatenate(columns, axis=1)
     motion = Motion(values=values, channels=names, joints=joints, fps=source.fps,
-                    frame_start=source.frame_start, source=source.action.name)
+                    frame_start=source.frame_start, source=source.action.name, meta=meta)
     return motion, {"bones": used, "skipped": skipped}
+
+
+def _up_in_bone_frame(obj, pbone):
+    """The world's up (+Z) in the frame of ``pbone``'s location channels (its rest frame in the
+    armature, the armature in the world): the location's height is its dot product with it."""
+    m = np.array(obj.matrix_world.to_3x3(), dtype=np.float64) @ np.array(pbone.bone.matrix_local.to_3x3(),
+                                                                          dtype=np.float64)
+    return tuple(float(v) for v in m.T @ np.array([0.0, 0.0, 1.0]))
 
 
 def _escape(name):

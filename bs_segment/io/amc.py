@@ -102,7 +102,8 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
                 values[:, list(j.channels)] = np.degrees(values[:, list(j.channels)])
     return Motion(values=values, channels=channels, joints=joints, fps=fps,
                   frame_start=first_frame, source=os.path.basename(path),
-                  meta={"format": "amc", "skeleton": skel.source if skel is not None else None})
+                  meta={"format": "amc", "skeleton": skel.source if skel is not None else None,
+                        "up": (0.0, 1.0, 0.0)})
 
 
 def _header_radians(line, radians):

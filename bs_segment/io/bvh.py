@@ -179,4 +179,4 @@ def read_bvh(path) -> Motion:
         col += len(j.channels)
     return Motion(values=values, channels=channels, joints=mjoints, fps=1.0 / frame_time,
                   frame_start=1, source=os.path.basename(path),
-                  meta={"format": "bvh", "hierarchy": joints})
+                  meta={"format": "bvh", "hierarchy": joints, "up": (0.0, 1.0, 0.0)})

@@ -149,6 +149,13 @@ def test_pose_distances_blender_vs_file(fresh, ia, cmu, take):
     assert report["expmap"][1] < 1e-6
     # and the raw-Euler pose is not invariant (why the paper preset gets a bound, not identity)
     assert report["euler"][1] > 1e-5
+    # the body's height and travel: the same up to the importer's scale (metres, not ASF units)
+    for what in (bs.features.height_features, bs.features.travel_features):
+        fb, ff = what(blender_motion), what(file_motion)
+        assert fb is not None and ff is not None and fb.shape == ff.shape
+        for cb, cf in zip(fb.T, ff.T):
+            scale = np.std(cb) / np.std(cf)
+            assert np.allclose((cb - cb.mean()) / scale, cf - cf.mean(), atol=1e-3 * np.std(cf)), what.__name__
 
 
 @pytest.mark.parametrize("take", ["86_01", "86_09"])

@@ -169,8 +169,11 @@ def test_travel_is_the_roots_speed_over_the_floor_and_its_turn_rate():
     assert T.shape == (motion.n_frames, 2) and (T >= 0).all()
     walking, turning = T[: int(2 * motion.fps)], T[:, 1].max()
     assert walking[:, 0].mean() > 0.1 and turning > 30.0      # it travels, and somewhere it turns round
-    still, _ = bs.make_synthetic_take(seed=0)                 # a root that stays put: nothing travels
-    assert travel_features(still) is None
+    steady, _ = bs.make_synthetic_take(seed=0)                # a root gliding on at one speed, never turning
+    T = travel_features(steady)
+    assert np.allclose(T[:, 0], 0.05 * steady.fps) and np.allclose(T[:, 1], 0.0)
+    steady.values[:, :3] = 0.0                                # a root that stays put: nothing travels
+    assert travel_features(steady) is None
 
 
 def test_a_behaviour_longer_than_the_search_reach_stays_one_clip(monkeypatch):
@@ -261,3 +264,43 @@ def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
     slow_cuts = penalized_cuts(slow, penalty=0.5 * half_life(slow, held=120), min_size=40)
     assert fast_cuts == [90, 150]
     assert slow_cuts == [2 * c for c in fast_cuts]
+
+
+def _body_take(*, drop=0.0, walk=0.0, at=1200, n=2400, fps=120.0):
+    """The same cyclic pose for the whole take (legs and arms swing with a 1 s cycle), while
+    from row ``at`` on the root is ``drop`` lower (over a 0.25 s ramp) or travels at ``walk``
+    units a second along x: a sit-down or a walk-off the joint rotations alone do not show."""
+    from bs_segment.synthetic import cmu_like_motion
+
+    t = np.arange(n) / fps
+    rng = np.random.default_rng(0)
+    values = np.zeros((n, 62))
+    values[:, 6:] = 20.0 * np.sin(2 * np.pi * t[:, None] + rng.uniform(0, 2 * np.pi, 56)) \
+        + rng.normal(scale=0.3, size=(n, 56))
+    ramp = np.clip((np.arange(n) - at) / (0.25 * fps), 0.0, 1.0)
+    values[:, 1] = 17.0 - drop * ramp + rng.normal(scale=0.05, size=n)
+    values[:, 0] = walk * np.maximum(np.arange(n) - at, 0) / fps + rng.normal(scale=0.05, size=n)
+    values[:, 2] = rng.normal(scale=0.05, size=n)
+    return cmu_like_motion(values, fps)
+
+
+def test_height_is_the_roots_height_along_the_readers_up():
+    from bs_segment.features import height_features
+
+    m = _body_take(drop=8.0)
+    h = height_features(m)[:, 0]
+    assert h.shape == (m.n_frames,)
+    assert abs(h[:1000].mean() - 17.0) < 0.05 and abs(h[1300:].mean() - 9.0) < 0.05   # 8 units lower
+    m.meta["up"] = (0.0, 0.0, 2.0)                     # another up (any length): its axis is read
+    assert np.allclose(height_features(m)[:, 0], m.values[:, 2])
+    del m.meta["up"]                                   # no convention: no height
+    assert height_features(m) is None
+
+
+@pytest.mark.parametrize("kind", ["drop", "walk"])
+def test_a_sit_down_or_a_walk_off_is_cut_where_the_root_changes(kind):
+    m = _body_take(**({"drop": 8.0} if kind == "drop" else {"walk": 40.0}))
+    assert bs.segment(m, body_weight=0.0).cuts == []                  # the joints alone see one behaviour
+    r = bs.segment(m)
+    assert len(r.cuts) == 1 and abs(r.cuts[0] - 1200) <= 60           # the root changes at 1200 (0.5 s)
+    assert abs(bs.segment(m, n_cuts=1).cuts[0] - 1200) <= 60          # told one cut, the same place
