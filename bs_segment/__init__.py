@@ -9,6 +9,7 @@ a run-length letter string, key words, cut points and cycles. See docs/core-api.
 """
 
 import importlib
+import importlib.util
 
 from .errors import BSSegmentError, MotionError, MotionFileError, ParameterError
 
@@ -28,6 +29,9 @@ _LAZY = {
 def __getattr__(name):
     module = _LAZY.get(name)
     if module is None:
+        # a submodule (``bs.features``, ``bs.synthetic``), as an eager import made them attributes
+        if not name.startswith("_") and importlib.util.find_spec(f"{__name__}.{name}") is not None:
+            return importlib.import_module(f".{name}", __name__)
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     value = getattr(importlib.import_module(module, __name__), name)
     globals()[name] = value
