@@ -45,8 +45,8 @@ def action_fcurves(action, slot=None):
 def new_action_for(obj_name, name):
     """A new empty action and a container to create F-curves in.
 
-    Returns ``(action, slot, fcurves)``: ``slot`` is None before 4.4, ``fcurves`` has
-    ``new(data_path, index, group)`` via :func:`new_fcurve`.
+    Returns ``(action, slot, fcurves)``: ``slot`` is None before 4.4 (then the action's
+    ``id_root`` is OBJECT), ``fcurves`` has ``new(data_path, index, group)`` via :func:`new_fcurve`.
     """
     action = bpy.data.actions.new(name)
     if SLOTTED_ACTIONS and hasattr(action, "slots"):
@@ -60,6 +60,10 @@ def new_action_for(obj_name, name):
             strip = layer.strips[0] if len(layer.strips) else layer.strips.new(type='KEYFRAME')
             bag = strip.channelbag(slot, ensure=True)
         return action, slot, bag.fcurves
+    # Legacy actions say what they animate in id_root, which Blender sets only when the action
+    # is first assigned: an action never assigned (a clip) would stay unset, and 4.2's glTF
+    # exporter (like the Action editor's filter) takes only OBJECT actions.
+    action.id_root = 'OBJECT'
     return action, None, action.fcurves
 
 
