@@ -78,6 +78,22 @@ def fresh(bpy, ext):
 
 def pytest_sessionfinish(session, exitstatus):
     shutil.rmtree(_TMP, ignore_errors=True)
+    _release_bpy_at_exit()
+
+
+def _release_bpy_at_exit():
+    """Let the ``bpy`` module be freed when Python exits, so Blender shuts down before Python.
+
+    ``typing``'s caches outlive Python's module teardown, and the glTF exporter's annotations
+    (``typing.List[Keyframe]``) put classes into them whose methods' globals hold ``bpy``: the
+    module is then never freed, Blender's exit never runs, and bpy 4.2 crashes in its static
+    destructors after Python is gone (a segmentation fault after every test passed). Clearing
+    the caches (what CPython's own test runner does between tests) breaks that chain.
+    """
+    import typing
+
+    for clear in getattr(typing, "_cleanups", ()):
+        clear()
 
 
 @pytest.fixture(scope="module")
