@@ -64,6 +64,7 @@ from bs_segment.features import pose_features  # noqa: E402
 
 from baselines import kernelcpd_segment, pca_segment, ppca_segment, ruptures_available  # noqa: E402
 from baselines.kernelcpd import ANALYSIS_FPS, DEFAULT_PENALTY, RUPTURES_MISSING  # noqa: E402
+from performers import h36m_dir, load_trials as load_performer_trials  # noqa: E402
 
 CMU_TRIALS = ("86_01", "86_09", "86_10", "86_11")
 DEFAULT_SYNTHETIC_SEEDS = (0, 1, 2)
@@ -119,6 +120,8 @@ class Trial:
     cut_to_window_units: object = None
     #: true cycle of each label id in frames, when known (synthetic takes)
     periods: list | None = None
+    #: who performed it, where the data says (Human3.6M: held out together)
+    performer: str = ""
 
     @property
     def n_frames(self) -> int:
@@ -698,11 +701,11 @@ def expand_trials(items):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--trials", default="cmu,synthetic,hard",
+    ap.add_argument("--trials", default="cmu,h36m,synthetic,hard",
                     help="comma list: 86_01, 86_09, 86_01@60, 86_09@60, 86_01@30, 86_09@30, synth-<seed>, held-<0-2>, squat, short-<0-3>, drift-<0-1>, steps-<0-2>, routine-<0-2>, sway-<0-2>, "
                          "any <kind>-<seed> (sway-<seed>@<degrees>), cmu, cmu-rates, synthetic, hard, unseen, brief, "
-                         "turns "
-                         "(default: cmu,synthetic,hard)")
+                         "turns, h36m (Human3.6M, scored left out by performer only) "
+                         "(default: cmu,h36m,synthetic,hard)")
     ap.add_argument("--methods", default=",".join(METHODS),
                     help=f"comma list from {', '.join(METHODS)} (default: all)")
     ap.add_argument("--json", metavar="OUT", help="also write every number to this JSON file")
@@ -713,8 +716,19 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     method_keys = parse_list(args.methods, list(METHODS), "method")
-    trial_names = expand_trials(parse_list(args.trials))
+    wanted = parse_list(args.trials)
+    trial_names = expand_trials([w for w in wanted if w != "h36m"])
     skipped: list[str] = []
+    performers = []
+    if "h36m" in wanted:
+        folder = h36m_dir(shared_dir())
+        if (folder / "labels8.csv").is_file():
+            print(f"[accuracy] reading Human3.6M from {folder} ...", file=sys.stderr, flush=True)
+            performers = load_performer_trials(folder, Trial)
+        else:
+            msg = f"h36m: Human3.6M not found in {folder} (set BSSEG_SHARED to the folder holding data/h36m/)"
+            print(msg, file=sys.stderr)
+            skipped.append(msg)
 
     if any(METHODS[k].needs_ruptures for k in method_keys) and not ruptures_available():
         print(RUPTURES_MISSING, file=sys.stderr)
@@ -743,7 +757,7 @@ def main(argv=None) -> int:
             print(msg, file=sys.stderr)
             skipped.append(msg)
 
-    if not trials:
+    if not trials and not performers:
         print("nothing to run (skipped): " + "; ".join(skipped), file=sys.stderr)
         return 0
 
@@ -761,8 +775,8 @@ def main(argv=None) -> int:
 
     take_out = None
     real = [t for t in trials if t.group == "cmu"]
-    if len(real) >= 2 and not args.no_take_out:
-        take_out = run_take_out(real, runs_by_trial, method_keys)
+    if (len(real) >= 2 or performers) and not args.no_take_out:
+        take_out = run_take_out(real, performers, runs_by_trial, method_keys)
         print(take_out.pop("text"))
         print()
     text, summary = render(trials, runs_by_trial, skipped, method_keys)
@@ -819,24 +833,37 @@ def main(argv=None) -> int:
     return 0
 
 
-def run_take_out(real, runs_by_trial, method_keys):
-    """The leave-one-take-out table (``take_out.py``) on the real takes, with the methods
-    that choose nothing from data beside it, from this run."""
+def run_take_out(real, performers, runs_by_trial, method_keys):
+    """The leave-one-out tables (``take_out.py``): the CMU takes and the Human3.6M performers held
+    out in turn, with the methods that choose nothing from data beside the CMU one, from this run."""
     import take_out
 
     def kcpd(trial, pen):
         return kernelcpd_segment(paper_pose(trial.motion), float(trial.motion.fps), pen=pen,
                                  analysis_fps=ANALYSIS_FPS)
 
-    result = take_out.leave_one_take_out(real, kcpd=kcpd if ruptures_available() else None,
-                                         log=lambda m: print(m, file=sys.stderr, flush=True))
-    fixed = {}
-    for key in ("told", "floor", "kcpd-true", "pca", "ppca", "paper"):
-        if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
-            fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"], runs_by_trial[t.name][key]["n_reported"],
-                                                  runs_by_trial[t.name][key]["n_true"]) for t in real}
-    result["margin"] = take_out.price_margin(real, shipped_scores=result["in_sample_default"])
-    result["text"] = take_out.render(result, fixed) + "\n" + take_out.render_margin(result["margin"])
+    def kcpd_told(trial):
+        return kernelcpd_segment(paper_pose(trial.motion), float(trial.motion.fps), n_cuts=trial.n_true,
+                                 analysis_fps=ANALYSIS_FPS)
+
+    have = ruptures_available()
+    result = take_out.leave_one_out(real + performers, kcpd=kcpd if have else None,
+                                    kcpd_told=kcpd_told if have else None,
+                                    log=lambda m: print(m, file=sys.stderr, flush=True))
+    text = []
+    if performers:
+        text.append(take_out.render_performers(result, take_out.SHORT_FLOOR_SECONDS))
+    if real:
+        fixed = {}
+        for key in ("floor", "kcpd-true", "pca", "ppca", "paper"):
+            if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
+                fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"],
+                                                      runs_by_trial[t.name][key]["n_reported"],
+                                                      runs_by_trial[t.name][key]["n_true"]) for t in real}
+        result["margin"] = take_out.price_margin(real, shipped_scores=result["in_sample_default"])
+        text.append(take_out.render(result, fixed) + "\n" + take_out.render_margin(result["margin"]))
+    result["text"] = "\n\n".join(text)
+    result.pop("scores", None)
     return result
 
 

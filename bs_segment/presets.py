@@ -141,7 +141,7 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
-    refine_seconds=0.5, body_weight=12.0, cycle_rule="self_similarity")
+    refine_seconds=0.5, body_weight=1.0, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
 #: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
@@ -168,10 +168,10 @@ DEFAULT_CHANGES = {
     "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
     "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
                       "looking like itself (a transition goes with the behaviour it leads into)",
-    "body_weight": "12 joints' worth each: the pose leaves the root out, but a walk travels and turns where a "
+    "body_weight": "1 (one joint's worth each): the pose leaves the root out, but a walk travels and turns where a "
                    "punch stands, and sitting, crouching and standing carry the pelvis at different heights; how fast "
                    "the root goes over the floor and turns, and how high it is, say so without saying where or which "
-                   "way (chosen by the leave-one-out over the CMU takes and the Human3.6M performers)",
+                   "way (heavier weights were searched by the take-out, bench/take_out.py)",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back, measured "
                   "on the clip itself; the key word's windows mix the transition letters into the cycle",
 }

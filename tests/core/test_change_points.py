@@ -301,6 +301,6 @@ def test_height_is_the_roots_height_along_the_readers_up():
 def test_a_sit_down_or_a_walk_off_is_cut_where_the_root_changes(kind):
     m = _body_take(**({"drop": 8.0} if kind == "drop" else {"walk": 40.0}))
     assert bs.segment(m, body_weight=0.0).cuts == []                  # the joints alone see one behaviour
-    r = bs.segment(m)
-    assert len(r.cuts) == 1 and abs(r.cuts[0] - 1200) <= 60           # the root changes at 1200 (0.5 s)
-    assert abs(bs.segment(m, n_cuts=1).cuts[0] - 1200) <= 60          # told one cut, the same place
+    assert abs(bs.segment(m, n_cuts=1).cuts[0] - 1200) <= 60          # told one cut: where the root changes
+    r = bs.segment(m, body_weight=12.0)                                # weighed as 12 joints, found unasked
+    assert len(r.cuts) == 1 and abs(r.cuts[0] - 1200) <= 60
