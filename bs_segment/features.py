@@ -122,6 +122,9 @@ TRAVEL_SMOOTH_SECONDS = 0.25
 #: The floor must spread this many times further than the root moves above it (std ratio)
 #: before the root is said to travel over it.
 MIN_FLOOR_SPREAD = 2.0
+#: A root whose speed varies by less than this share of its mean glides at one speed: its
+#: travel tells nothing apart (only the file's rounding would vary it).
+STEADY_SHARE = 1e-2
 
 
 def travel_features(motion: Motion):
@@ -135,7 +138,7 @@ def travel_features(motion: Motion):
     plane); speed is in translation units per second, the turn rate in
     degrees per second about up, both averaged over ``TRAVEL_SMOOTH_SECONDS``. None when
     the motion has no root translation and rotation, or its root never moves across the
-    floor (or, without an up, does not spread over a plane).
+    floor, glides at one speed all along, or (without an up) does not spread over a plane.
     """
     if motion.n_frames < 3:
         return None
@@ -168,6 +171,8 @@ def travel_features(motion: Motion):
         pad = np.pad(out, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
         out = np.stack([np.convolve(pad[:, c], kernel, mode="valid") for c in range(2)], axis=1)
     out[:, 1] = np.abs(out[:, 1])
+    if not out[:, 0].std() > STEADY_SHARE * out[:, 0].mean():  # one speed all along: nothing to tell apart
+        return None
     return out
 
 

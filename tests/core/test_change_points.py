@@ -169,9 +169,10 @@ def test_travel_is_the_roots_speed_over_the_floor_and_its_turn_rate():
     assert T.shape == (motion.n_frames, 2) and (T >= 0).all()
     walking, turning = T[: int(2 * motion.fps)], T[:, 1].max()
     assert walking[:, 0].mean() > 0.1 and turning > 30.0      # it travels, and somewhere it turns round
-    steady, _ = bs.make_synthetic_take(seed=0)                # a root gliding on at one speed, never turning
-    T = travel_features(steady)
-    assert np.allclose(T[:, 0], 0.05 * steady.fps) and np.allclose(T[:, 1], 0.0)
+    steady, _ = bs.make_synthetic_take(seed=0)                # a root gliding on at one speed: nothing to tell
+    assert travel_features(steady) is None                    # apart (a file's rounding would be all it varies)
+    steady.values[:, 2] += np.random.default_rng(0).normal(scale=1e-4, size=steady.n_frames)
+    assert travel_features(steady) is None
     steady.values[:, :3] = 0.0                                # a root that stays put: nothing travels
     assert travel_features(steady) is None
 

@@ -148,7 +148,8 @@ for i in range(3):
     fc.keyframe_points.add(len(frames))
     co = []
     for f in frames:
-        co += [float(f), 0.01 * (f - FRAME_START) if i == 1 else 0.0]
+        # the hips bone points up: its local z is across the floor, so the root glides forward
+        co += [float(f), 0.01 * (f - FRAME_START) if i == 2 else 0.0]
     fc.keyframe_points.foreach_set("co", co)
     fc.update()
 
