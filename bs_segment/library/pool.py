@@ -76,7 +76,7 @@ def _context():
 
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([segment_task.__module__])
+        ctx.set_forkserver_preload([f"{__package__}.forkserver_quiet", segment_task.__module__])
         return ctx
     return mp.get_context("spawn")
 

@@ -434,3 +434,14 @@ def test_a_take_the_reader_may_not_open_is_one_failed_line(case, monkeypatch):
     res = run_library(["lib"], "out", runner=in_process, quiet=True)
     assert res.exit_status == 1
     _assert_one_failed(case, "90_02.amc", f"{bad}: cannot read: Permission denied")
+
+
+@pytest.mark.parametrize("error, printed", [("EOFError('Ran out of input')", False), ("BrokenPipeError(32, 'x')", False),
+                                            ("ValueError('a real one')", True)])
+def test_the_fork_server_ends_quietly_when_the_runner_is_gone(error, printed):
+    """What a worker being started meets when the runner was killed (its pipe closed) ends the
+    fork server's process without a traceback; any other error still prints one."""
+    code = f"import bs_segment.library.forkserver_quiet\nraise {error}\n"
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert r.returncode == 1
+    assert ("Traceback" in r.stderr) == printed, r.stderr
