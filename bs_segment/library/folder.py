@@ -1,8 +1,9 @@
 """The output folder is the library's own: empty, or holding what an earlier run wrote.
 
 Checked before any work (:func:`check_out_folder`): a folder that holds files but no index
-of the library's schema (nor the lock an earlier run left), or whose index or clip table
-is a link, not a regular file, or not the library's, is refused with one line. What is
+of the library's schema (nor the lock an earlier run left), or whose index, clip table,
+behaviour table or vocabulary is a link, not a regular file, or not the library's, is
+refused with one line. What is
 written inside it afterwards follows :mod:`bs_segment.output_files` with ``within`` the
 folder: never through a link, never over an input.
 """
@@ -15,6 +16,7 @@ import stat
 
 from ..errors import BSSegmentError
 from ..output_files import OutputFileError, check_within
+from .behaviors import BEHAVIOR_COLUMNS, BEHAVIORS_NAME, VOCABULARY_NAME, VOCABULARY_SCHEMA
 from .index import CLIP_COLUMNS, CLIPS_NAME, INDEX_NAME, INDEX_SCHEMA, OLD_CLIP_COLUMNS
 from .lock import LOCK_NAME
 
@@ -51,15 +53,30 @@ def _head(path):
         os.close(fd)
 
 
-def _has_schema(path):
+def _has_schema(path, schema=INDEX_SCHEMA):
     for raw in _head(path).splitlines():
         try:
             e = json.loads(raw.decode("utf-8"))
         except ValueError:
             continue
-        if isinstance(e, dict) and e.get("schema") == INDEX_SCHEMA:
+        if isinstance(e, dict) and e.get("schema") == schema:
             return True
     return False
+
+
+def _header_in(*headers):
+    def check(path):
+        return _head(path).split(b"\n", 1)[0] in {",".join(h).encode() for h in headers}
+    return check
+
+
+#: The library's other files in ``--out`` and how each is known as its own (the index is
+#: checked apart: an interrupted first run may leave the lock without it).
+_OWN_FILES = {
+    CLIPS_NAME: ("clip table", _header_in(CLIP_COLUMNS, OLD_CLIP_COLUMNS)),
+    BEHAVIORS_NAME: ("behaviour table", _header_in(BEHAVIOR_COLUMNS)),
+    VOCABULARY_NAME: ("vocabulary", lambda path: not _head(path) or _has_schema(path, VOCABULARY_SCHEMA)),
+}
 
 
 def check_out_folder(out):
@@ -74,19 +91,19 @@ def check_out_folder(out):
         raise BSSegmentError(f"--out {out}: cannot be read ({exc.strerror or exc})") from None
     if not names:
         return
-    index, table, lock = (os.path.join(out, n) for n in (INDEX_NAME, CLIPS_NAME, LOCK_NAME))
+    index, lock = os.path.join(out, INDEX_NAME), os.path.join(out, LOCK_NAME)
     try:
         has_index = _regular(index) is not None
         has_lock = _regular(lock) is not None
-        has_table = _regular(table) is not None
         if has_index and not has_lock and not _has_schema(index):
             raise _refuse(index, f"is not the library's (no {INDEX_SCHEMA} line)")
         if not (has_index or has_lock):
             raise BSSegmentError(f"--out {out}: holds files the library did not write (no {INDEX_NAME}): "
                                  "give an empty folder or one an earlier run wrote")
-        if has_table and _head(table).split(b"\n", 1)[0] not in (",".join(CLIP_COLUMNS).encode(),
-                                                                ",".join(OLD_CLIP_COLUMNS).encode()):
-            raise _refuse(table, "is not the library's clip table")
+        for name, (what, ours) in _OWN_FILES.items():
+            path = os.path.join(out, name)
+            if _regular(path) is not None and not ours(path):
+                raise _refuse(path, f"is not the library's {what}")
     except OSError as exc:
         raise BSSegmentError(f"--out {out}: cannot be read ({exc.strerror or exc})") from None
 
