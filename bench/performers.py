@@ -47,10 +47,5 @@ def load_trials(folder: Path, trial_cls):
         for a, b, lab in spans:
             labels[a:b + 1] = names.index(lab)
         out.append(trial_cls(r["take"], "h36m", motion, [(c - tol, c + tol) for c in changes], len(changes),
-                             labels, names, note=f"Human3.6M {r['subject']}", cut_to_window_units=_row,
-                             performer=r["subject"]))
+                             labels, names, note=f"Human3.6M {r['subject']}", performer=r["subject"]))
     return out
-
-
-def _row(cut, motion):
-    return int(cut)

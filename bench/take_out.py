@@ -25,6 +25,8 @@ import os
 from concurrent.futures import ProcessPoolExecutor
 import multiprocessing
 
+import numpy as np
+
 import bs_segment as bs
 from bs_segment import evaluate
 from bs_segment.presets import PRESETS
@@ -51,7 +53,7 @@ def _micro(scores):
 
 
 def _scored(cuts, trial):
-    conv = trial.cut_to_window_units
+    conv = trial.cut_to_window_units or (lambda cut, motion: int(cut))
     pr = evaluate.precision_recall([conv(c, trial.motion) for c in cuts], trial.windows)
     return int(pr.tp), int(pr.n_reported), int(pr.n_true)
 
@@ -62,13 +64,9 @@ def unit_of(trial):
 
 
 def objective(scores, trials, train_units):
-    """The mean over the data sets (``trial.group``) present in ``train_units`` of each one's
-    micro F1 over its trials there. ``scores`` maps a trial's name to (tp, rep, true)."""
-    by_group = {}
-    for t in trials:
-        if unit_of(t) in train_units:
-            by_group.setdefault(t.group, []).append(scores[t.name])
-    return sum(f1(*_micro(s)) for s in by_group.values()) / max(len(by_group), 1)
+    """The micro F1 over the trials of ``train_units``; ``scores`` maps a trial's name to
+    (tp, rep, true)."""
+    return f1(*_micro([scores[t.name] for t in trials if unit_of(t) in train_units]))
 
 
 def choose(grid_scores, trials, train_units, prefer):
@@ -95,7 +93,7 @@ def shipped_setting():
 def floor_of(trial):
     """The shortest clip the search scores a trial with: the shipped one on CMU, the short one on
     Human3.6M (:data:`SHORT_FLOOR_SECONDS`)."""
-    return {"min_segment_seconds": SHORT_FLOOR_SECONDS} if trial.group == "h36m" else {}
+    return (("min_segment_seconds", SHORT_FLOOR_SECONDS),) if trial.group == "h36m" else ()
 
 
 # the trials of the running search, shared with forked workers
@@ -106,25 +104,26 @@ def _segment_job(job):
     name, setting, extra = job
     t = _TRIALS[name]
     # cycles do not move cuts: the search skips them
-    r = bs.segment(t.motion, preset="default", cycle_rule="windows", **dict(setting), **extra)
-    return name, setting, _scored(r.cuts, t), [int(s.behavior) for s in r.segments], [int(s.start) for s in r.segments]
+    r = bs.segment(t.motion, preset="default", cycle_rule="windows", **dict(setting), **dict(extra))
+    return job, _scored(r.cuts, t), [int(s.behavior) for s in r.segments], [int(s.start) for s in r.segments]
 
 
 def run_jobs(trials, jobs, *, workers=None):
-    """``{(name, setting): (score, behaviours, starts)}`` of every ``(trial name, setting,
-    extra keywords)`` job, on ``workers`` forked processes (default: the cores, at most 2)."""
+    """``{job: (score, behaviours, starts)}`` of every ``(trial name, setting, extra keywords)``
+    job (both as :func:`_frozen` tuples), on ``workers`` forked processes (default: the cores, at
+    most 2)."""
     _TRIALS.clear()
     _TRIALS.update({t.name: t for t in trials})
     workers = workers or min(2, os.cpu_count() or 1)
     out = {}
     if workers > 1 and len(jobs) > 1:
         with ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork")) as pool:
-            for name, setting, score, behaviours, starts in pool.map(_segment_job, jobs, chunksize=4):
-                out[(name, setting)] = (score, behaviours, starts)
+            for job, *result in pool.map(_segment_job, jobs, chunksize=4):
+                out[job] = tuple(result)
     else:
         for job in jobs:
-            name, setting, score, behaviours, starts = _segment_job(job)
-            out[(name, setting)] = (score, behaviours, starts)
+            _, *result = _segment_job(job)
+            out[job] = tuple(result)
     return out
 
 
@@ -138,7 +137,7 @@ def leave_one_out(trials, *, kcpd=None, kcpd_told=None, log=lambda m: None):
     if shipped_setting() not in settings:
         raise ValueError("the shipped default must be one of take_out.OUR_GRID's settings")
     runs = run_jobs(judged, [(t.name, g, floor_of(t)) for g in settings for t in judged])
-    ours = {g: {t.name: runs[(t.name, g)][0] for t in judged} for g in settings}
+    ours = {g: {t.name: runs[(t.name, g, floor_of(t))][0] for t in judged} for g in settings}
     for g in settings:
         log(f"[take-out] {dict(g)}: " + _by_unit(ours[g], judged))
     pens = {}
@@ -170,23 +169,21 @@ def leave_one_out(trials, *, kcpd=None, kcpd_told=None, log=lambda m: None):
         folds.append(fold)
     # the held units' own runs at the chosen values: the default shortest clip on Human3.6M
     # (CMU's is the searched one) and told the count, with the groups for the ARI
-    extra_jobs = []
-    for t in judged:
-        g = chosen[unit_of(t)]
-        extra_jobs.append((t.name, g, {"n_cuts": t.n_true}))
-        if t.group == "h36m":
-            extra_jobs.append((t.name, g, {}))
-    # keyed by (name, setting) in run_jobs: run the two kinds apart
-    told = run_jobs(judged, [j for j in extra_jobs if j[2]])
-    plain = run_jobs(judged, [j for j in extra_jobs if not j[2]])
+    def told(t):
+        return t.name, chosen[unit_of(t)], (("n_cuts", t.n_true),)
+
+    def plain(t):
+        return t.name, chosen[unit_of(t)], ()
+
+    more = run_jobs(judged, [told(t) for t in judged] + [plain(t) for t in judged if t.group == "h36m"])
     for fold in folds:
         tests = [t for t in judged if unit_of(t) == fold["held"]]
         g = chosen[fold["held"]]
-        fold["told"] = _micro([told[(t.name, g)][0] for t in tests])
+        fold["told"] = _micro([more[told(t)][0] for t in tests])
         if fold["group"] == "h36m":
-            fold["ours"] = _micro([plain[(t.name, g)][0] for t in tests])
-            fold["ari"] = _mean_ari(tests, {t.name: plain[(t.name, g)] for t in tests})
-            fold["ari_short"] = _mean_ari(tests, {t.name: runs[(t.name, g)] for t in tests})
+            fold["ours"] = _micro([more[plain(t)][0] for t in tests])
+            fold["ari"] = _mean_ari(tests, {t.name: more[plain(t)] for t in tests})
+            fold["ari_short"] = _mean_ari(tests, {t.name: runs[(t.name, g, floor_of(t))] for t in tests})
         log(f"[take-out] held {fold['held']}: chose {dict(g)}; " + ", ".join(
             f"{k} {_cell(v)}" for k, v in fold.items() if isinstance(v, tuple)))
     cmu_units = {unit_of(t) for t in judged if t.group == "cmu"}
@@ -199,8 +196,6 @@ def leave_one_out(trials, *, kcpd=None, kcpd_told=None, log=lambda m: None):
 
 
 def _mean_ari(tests, runs):
-    import numpy as np
-
     out = []
     for t in tests:
         _, behaviours, starts = runs[t.name]
