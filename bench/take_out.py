@@ -6,13 +6,14 @@ out in turn, every value chosen from data chosen on the *other three takes*; and
 held out in turn, every value chosen on the *other three performers*. So:
 
 - ours (``default`` preset): the setting of :data:`OUR_GRID` (``cut_penalty``,
-  ``refine_seconds``, ``body_weight``) with the best micro F1 on the fold's training units
+  ``refine_seconds``, ``body_share``) with the best micro F1 on the fold's training units
   (CMU with the shipped shortest clip, 3 s; Human3.6M, whose behaviours last 1-3 s, with a
   shortest clip of :data:`SHORT_FLOOR_SECONDS`); ties go to the shipped default, then to grid
   order;
 - KernelCPD with a penalty: its penalty from :data:`KCPD_PENALTIES`, chosen the same way;
-- told the true count (ours with the fold's chosen values, KernelCPD), PCA, PPCA and our
-  ``paper`` preset choose nothing and are scored as they are.
+- told the true count (ours with the fold's chosen values, on Human3.6M with its short
+  shortest clip; KernelCPD), PCA, PPCA and our ``paper`` preset choose nothing and are scored
+  as they are.
 
 The shipped default is the CMU folds' choice; on Human3.6M it was chosen on none of the
 performers, and the bench prints what it scores there beside the performers' own folds.
@@ -33,9 +34,9 @@ from bs_segment.presets import PRESETS
 
 #: Our values searched on each fold (the shipped default is one of them).
 OUR_GRID = {
-    "cut_penalty": (1.2, 1.6, 2.0, 2.6, 3.2),
-    "refine_seconds": (0.5,),
-    "body_weight": (1.0, 4.0),
+    "cut_penalty": (0.1, 0.15, 0.2, 0.3),
+    "refine_seconds": (0.0, 0.5),
+    "body_share": (0.2, 0.3, 0.4, 0.5, 0.6, 0.8, 1.0),
 }
 #: KernelCPD penalties searched on each fold (its documented fixed one, 10, among them).
 KCPD_PENALTIES = (5.0, 10.0, 20.0, 40.0)
@@ -170,7 +171,7 @@ def leave_one_out(trials, *, kcpd=None, kcpd_told=None, log=lambda m: None):
     # the held units' own runs at the chosen values: the default shortest clip on Human3.6M
     # (CMU's is the searched one) and told the count, with the groups for the ARI
     def told(t):
-        return t.name, chosen[unit_of(t)], (("n_cuts", t.n_true),)
+        return t.name, chosen[unit_of(t)], floor_of(t) + (("n_cuts", t.n_true),)
 
     def plain(t):
         return t.name, chosen[unit_of(t)], ()
@@ -214,8 +215,8 @@ def _by_unit(scores, trials):
 
 
 #: Step and bounds of the price margin's walk (:func:`price_margin`).
-MARGIN_STEP = 0.05
-MARGIN_BOUNDS = (1.0, 6.0)
+MARGIN_STEP = 0.01
+MARGIN_BOUNDS = (0.01, 1.0)
 
 
 def price_margin(trials, *, shipped_scores=None, step=MARGIN_STEP, bounds=MARGIN_BOUNDS):
@@ -270,7 +271,7 @@ def _prf(s):
 
 
 def _chose(c):
-    return f"price {c['cut_penalty']:g}, refine {c['refine_seconds']:g} s, body {c['body_weight']:g}"
+    return f"price {c['cut_penalty']:g}, refine {c['refine_seconds']:g} s, body share {c['body_share']:g}"
 
 
 def render(result, fixed):

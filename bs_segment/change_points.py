@@ -23,9 +23,11 @@ moves it by that limb's share, where one Gaussian over every joint's directions 
 sees most pairs of poses near the median distance. Each joint's channels are whitened
 together (:func:`standardize`) and ``h_j^2`` is that joint's median squared distance
 between poses (the usual median heuristic), so the criterion has no unit and no skeleton
-size in it: ``penalty`` is in samples of kernel cost, and the pipeline counts it in
-half-lives of the take (:func:`half_life`: how many samples a pose stays like itself), so
-a slow take must save more by a cut than a quick one, as its chance splits save more.
+size in it: ``penalty`` is in samples of kernel cost (a sample wholly unlike its clip costs
+1), and the pipeline sets it in samples of the shortest clip (``clips.kernel_segments``).
+Blocks may also be given a fixed bandwidth in their own units (``bandwidths``): the
+body's blocks are in the skeleton's size (``features.body_features``), so how far apart two
+root speeds or heights are does not depend on what else the take holds.
 
 The same criterion groups the clips (:func:`group_clips`): two clips (or groups) are one
 behaviour when coding them together costs less than ``penalty`` more than coding them
@@ -42,7 +44,7 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["standardize", "kernel_features", "half_life", "penalized_cuts", "cuts_for_count", "segment_costs",
+__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs",
            "group_clips", "refine_cuts"]
 
 #: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
@@ -106,31 +108,34 @@ def _median_sq_dists(Z, blocks):
     return out
 
 
-def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
+def kernel_features(Z, blocks=None, weights=None, *, bandwidths=None, n_landmarks=N_LANDMARKS):
     """``(phi, h2)``: the Nyström feature map of the rows ``Z`` (see :func:`standardize`);
     ``phi @ phi.T`` approximates the kernel matrix (exactly, when every sample is a landmark).
 
     The kernel is the weighted mean over ``blocks`` (lists of columns; default: all columns
     as one) of each block's Gaussian kernel ``exp(-|a_b - b_b|^2 / h2_b)``, ``h2_b`` the
-    block's median squared distance (the median heuristic); ``weights`` default to 1. With
+    block's median squared distance (the median heuristic) or, where ``bandwidths`` gives
+    one (a length per block, None for the median), its square; ``weights`` default to 1. With
     one block per joint, two poses are as alike as the share of joints that are in alike
     poses: a change of one limb (an arm that stops rotating) moves the kernel by that limb's
     share, where one Gaussian over all joints' directions at once sees every pair of poses
-    at nearly the median distance and tells little apart. ``h2`` lists the blocks'
-    bandwidths."""
+    at nearly the median distance and tells little apart. ``h2`` lists the squared
+    bandwidths of the blocks that have columns and weight, in order."""
     Z = np.asarray(Z, dtype=np.float64)
     n = Z.shape[0]
     blocks = [list(range(Z.shape[1]))] if blocks is None else [list(b) for b in blocks]
     weights = [1.0] * len(blocks) if weights is None else [float(w) for w in weights]
-    pairs = [(b, w) for b, w in zip(blocks, weights) if b and w > 0]
+    bandwidths = [None] * len(blocks) if bandwidths is None else list(bandwidths)
+    pairs = [(b, w, h) for b, w, h in zip(blocks, weights, bandwidths) if b and w > 0]
     if not pairs:
         return np.zeros((n, 1)), []
-    total = sum(w for _, w in pairs)
+    total = sum(w for _, w, _ in pairs)
     idx = np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))
-    h2s = _median_sq_dists(Z, [b for b, _ in pairs])
+    medians = iter(_median_sq_dists(Z, [b for b, _, h in pairs if h is None]))
+    h2s = [next(medians) if h is None else float(h) ** 2 for _, _, h in pairs]
     # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair
     scaled = [(S, S[idx], np.log(w / total))
-              for S, w in ((Z[:, b] / np.sqrt(h2), w) for (b, w), h2 in zip(pairs, h2s))]
+              for S, w in ((Z[:, b] / np.sqrt(h2), w) for (b, w, _), h2 in zip(pairs, h2s))]
 
     def kernel(rows):
         K = None
@@ -147,92 +152,6 @@ def kernel_features(Z, blocks=None, weights=None, *, n_landmarks=N_LANDMARKS):
     for a in range(0, n, 4096):  # n x landmarks at a time, never n x n
         out[a:a + 4096] = kernel(slice(a, min(n, a + 4096))) @ W
     return out, h2s
-
-
-def half_life(phi, *, held):
-    """How many samples a moving pose stays like itself: the lag, interpolated, at which the
-    typical moving sample's kernel similarity to the sample that lag later (the median of
-    ``phi_t . phi_{t+lag}`` over the moving samples) has fallen half way from a sample's
-    similarity to itself to the moving samples' mean similarity.
-
-    The price of a cut is counted in it (``kernel_segments``): a cut placed by chance inside
-    one behaviour saves kernel cost in proportion to how long its poses stay alike, since a
-    slow motion offers fewer independent poses per second to tell a chance difference from a
-    change. A sample still alike (past that half-way mark) to every sample up to ``held``
-    samples before it and after it is *held* (checked at lags 1, 2, 4, ...): it is inside a
-    hold, a split of it saves nothing by chance, and it says nothing about how long a moving
-    pose stays alike, so it is left out (a take that opens with a long T-pose is priced by its
-    motion). At most ``held`` (also when every pose stays that long); 1 when nothing
-    moves. The lag is found by doubling, then halving the bracket: O(log n) lags."""
-    phi = np.asarray(phi, dtype=np.float64)
-    n = phi.shape[0]
-    if n < 4:
-        return 1.0
-    held = max(1, min(int(held), n - 1))
-    base, top = _similarity_levels(phi)
-    if top <= 1e-12:
-        return 1.0
-    sims = {}  # lag -> phi_t . phi_{t+lag} for every t: the held test and the search share them
-
-    def similar(lag):
-        if lag not in sims:
-            sims[lag] = np.einsum("ij,ij->i", phi[:n - lag], phi[lag:])
-        return sims[lag]
-
-    # held: alike at every lag 1, 2, 4, ... up to ``held`` on both sides (a cyclic pose is
-    # not: some lag between a sixth and a third of its cycle is one of them, and there it is
-    # unlike); near an end, the side past it does not count
-    ahead = np.ones(n, dtype=bool)
-    behind = np.ones(n, dtype=bool)
-    for lag in _doubling(held):
-        alike_at = (similar(lag) - base) / top >= 0.5
-        ahead[:n - lag] &= alike_at
-        behind[lag:] &= alike_at
-    moving = ~(ahead & behind)
-    if moving.sum() < 2:  # every pose stays that long: as slow as it can be measured
-        return float(held)
-    base, top = _similarity_levels(phi[moving])
-    if top <= 1e-12:
-        return float(held)
-
-    def alike(lag):
-        s = similar(lag)[moving[:n - lag]]
-        return (float(np.median(s)) - base) / top if s.size else 0.0
-
-    # the first lag below one half: doubling, then halving the bracket
-    above, a_above = 0, 1.0
-    for below in _doubling(held):
-        a_below = alike(below)
-        if a_below < 0.5:
-            break
-        above, a_above = below, a_below
-    else:
-        return float(held)
-    while below - above > 1:
-        mid = (above + below) // 2
-        a_mid = alike(mid)
-        if a_mid < 0.5:
-            below, a_below = mid, a_mid
-        else:
-            above, a_above = mid, a_mid
-    return max(1.0, above + (a_above - 0.5) / (a_above - a_below))
-
-
-def _doubling(limit):
-    """Lags 1, 2, 4, ... and ``limit`` itself (the last)."""
-    lag = 1
-    while lag < limit:
-        yield lag
-        lag *= 2
-    yield limit
-
-
-def _similarity_levels(P):
-    """``(base, top)``: the rows' mean similarity ``|mean|^2`` and how far a row's similarity
-    to itself lies above it on average."""
-    m = P.mean(axis=0)
-    base = float(m @ m)
-    return base, float(np.einsum("ij,ij->", P, P)) / P.shape[0] - base
 
 
 class _Costs:

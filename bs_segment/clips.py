@@ -1,7 +1,7 @@
 """Clips and behaviours of a motion by the kernel criterion (``change_points.py``).
 
-The rows the criterion sees are the pose, each joint whitened, beside the root's travel over
-the floor and its height; the cuts are the least penalised segmentation at the analysis rate (or exactly
+The rows the criterion sees are the pose, each joint whitened, beside the whole body's travel
+over the floor, height and climb rate in the skeleton's size; the cuts are the least penalised segmentation at the analysis rate (or exactly
 ``n_cuts`` of them, or the caller's), each placed at the source rate; clips coded more
 cheaply together than apart are one behaviour, named by the key word covering most of it.
 """
@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .change_points import (cuts_for_count, group_clips, half_life, kernel_features, penalized_cuts, refine_cuts,
-                            standardize)
+from .change_points import cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts, standardize
 from .cuts import Behavior, Segment, covering_word
 from .errors import ParameterError
-from .features import height_features, travel_features
+from .features import body_features
 
 __all__ = ["kernel_segments", "cut_features", "joint_groups", "MAX_CLIP_SECONDS"]
 
@@ -32,14 +31,14 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
     source rate, then clips grouped by the same cost."""
     n, fps = X.shape[0], motion.fps
-    Z, blocks, weights = cut_features(motion, X, groups, body_weight=p["body_weight"])
-    phi, _ = kernel_features(Z[::step], blocks, weights)
+    Z, blocks, weights, bandwidths = cut_features(motion, X, groups, body_share=p["body_share"])
+    phi, _ = kernel_features(Z[::step], blocks, weights, bandwidths=bandwidths)
     afps = fps / step
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
     min_size = max(1, int(np.ceil(min_rows / step)))
-    # half-lives of kernel cost -> samples; a pose alike to every sample a whole shortest clip
-    # (a second at least) before and after it is held
-    penalty = p["cut_penalty"] * half_life(phi, held=max(min_size, int(np.ceil(afps))))
+    # the price of a cut in samples of kernel cost: cut_penalty of the shortest clip (a second
+    # at least) wholly unlike its clip
+    penalty = p["cut_penalty"] * max(min_size, int(np.ceil(afps)))
     if given is not None:
         cuts = list(given)
     else:
@@ -89,32 +88,30 @@ REFINE_CORE_SECONDS = 10.0
 REFINE_GAP_SECONDS = 0.25
 
 
-def cut_features(motion, X, groups, *, body_weight):
-    """``(Z, blocks, weights)``: the rows the cut criterion sees, the columns of each joint
-    and the weight of each in the kernel (``change_points.kernel_features``).
+def cut_features(motion, X, groups, *, body_share):
+    """``(Z, blocks, weights, bandwidths)``: the rows the cut criterion sees, the columns of
+    each block, its weight in the kernel and its bandwidth (None: the median heuristic;
+    ``change_points.kernel_features``).
 
-    The pose with each joint whitened (``change_points.standardize``), one block of weight 1
-    per joint; beside it, how the whole body moves and stands, which the root-less pose does
-    not say: the root's travel over the floor (speed and turn rate,
-    ``features.travel_features``) and its height (``features.height_features``: standing,
-    crouching, a chair, the floor). Each is standardised, one block of weight
-    ``body_weight``, and scaled so its distances weigh as much against the pose's (for
-    ``refine_cuts``)."""
+    The pose with each joint whitened (``change_points.standardize``), one block per joint,
+    sharing ``1 - body_share`` of the kernel; beside it, the whole body
+    (``features.body_features``: the root's travel, height and climb rate in the skeleton's
+    size, bandwidth 1), its blocks sharing ``body_share``. Without them the pose has it all.
+    A cut is placed at the source rate (``refine_cuts``) by distances between these rows as they
+    are: each joint's directions in their own spread, the body in its scales."""
     Z, blocks = standardize(X, groups, blocks=True)
-    weights = [1.0] * len(blocks)
-    if body_weight <= 0:
-        return Z, blocks, weights
-    parts = [Z]
-    at = Z.shape[1]
-    for body in (travel_features(motion), height_features(motion)):
-        if body is None:
-            continue
-        sd = body.std(axis=0)
-        keep = sd > 1e-9 * max(float(np.abs(body).max()), 1.0)
-        if not keep.any():
-            continue
-        parts.append(np.sqrt(body_weight) * (body[:, keep] - body[:, keep].mean(axis=0)) / sd[keep])
-        blocks = blocks + [list(range(at, at + int(keep.sum())))]
-        weights = weights + [float(body_weight)]
-        at += int(keep.sum())
-    return (np.hstack(parts) if len(parts) > 1 else Z), blocks, weights
+    body = body_features(motion) if body_share > 0 else []
+    if not body or not blocks:
+        share = 1.0 if not blocks and body else 0.0
+    else:
+        share = float(body_share)
+    weights = [(1.0 - share) / max(len(blocks), 1)] * len(blocks)
+    bandwidths = [None] * len(blocks)
+    parts, at = [Z], Z.shape[1]
+    for b in body if share > 0 else []:
+        parts.append(b)
+        blocks = blocks + [list(range(at, at + b.shape[1]))]
+        weights.append(share / len(body))
+        bandwidths.append(1.0)
+        at += b.shape[1]
+    return (np.hstack(parts) if len(parts) > 1 else Z), blocks, weights, bandwidths

@@ -30,7 +30,7 @@ from .rotations import (continuous_quat, euler_xyz_from_quat, quat_from_axis_ang
                         rotvec_from_quat)
 
 __all__ = ["pose_features", "joint_quat", "speed", "ROTATIONS", "analysis_step", "travel_features", "height_features",
-           "root_translation"]
+           "climb_features", "body_features", "root_translation"]
 
 ROTATIONS = ("euler", "unwrap", "expmap")
 
@@ -164,16 +164,22 @@ def travel_features(motion: Motion):
     rate = np.degrees(turn) * motion.fps
     if not np.all(np.isfinite(rate)):
         return None
-    width = max(1, int(round(TRAVEL_SMOOTH_SECONDS * motion.fps)))
-    out = np.stack([np.concatenate([v[:1], v]) for v in (across, rate)], axis=1)  # frame i: step i-1 -> i
-    if width > 1 and out.shape[0] >= width:
-        kernel = np.ones(width) / width
-        pad = np.pad(out, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
-        out = np.stack([np.convolve(pad[:, c], kernel, mode="valid") for c in range(2)], axis=1)
+    out = _smoothed(np.stack([np.concatenate([v[:1], v]) for v in (across, rate)], axis=1),  # frame i: step i-1 -> i
+                    motion.fps)
     out[:, 1] = np.abs(out[:, 1])
     if not out[:, 0].std() > STEADY_SHARE * out[:, 0].mean():  # one speed all along: nothing to tell apart
         return None
     return out
+
+
+def _smoothed(x, fps):
+    """Columns of ``x`` averaged over :data:`TRAVEL_SMOOTH_SECONDS` (centred, ends held)."""
+    width = max(1, int(round(TRAVEL_SMOOTH_SECONDS * fps)))
+    if width <= 1 or x.shape[0] < width:
+        return x
+    kernel = np.ones(width) / width
+    pad = np.pad(x, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
+    return np.stack([np.convolve(pad[:, c], kernel, mode="valid") for c in range(x.shape[1])], axis=1)
 
 
 def root_translation(motion: Motion):
@@ -208,3 +214,46 @@ def _up(motion: Motion):
     if up.shape != (3,) or not np.all(np.isfinite(up)) or np.linalg.norm(up) == 0:
         return None
     return up / np.linalg.norm(up)
+
+
+def climb_features(motion: Motion):
+    """How fast the root rises or sinks along up, per frame ``(n, 1)`` in translation units per
+    second, averaged over :data:`TRAVEL_SMOOTH_SECONDS`, or None (as :func:`height_features`).
+    Sitting down, standing up and leaning down are where the height is on its way."""
+    h = height_features(motion)
+    if h is None or h.shape[0] < 2:
+        return None
+    return _smoothed(np.gradient(h[:, 0])[:, None] * motion.fps, motion.fps)
+
+
+#: The body's blocks are in the skeleton's own size ``L`` (``motion.meta["rest_height"]``: the
+#: root's rest height over its lowest joint, about a leg), and two frames are e^-1 alike in a
+#: block when they differ by its scale: root speeds by 0.3 L per second (a stroll is about 1 L
+#: per second), turn rates by 45 degrees per second, heights by a tenth of L (a crouch or a
+#: chair is several), climb rates by 0.3 L per second (sitting down takes about a second and a half).
+SPEED_SCALE = 0.3
+TURN_SCALE = 45.0
+HEIGHT_SCALE = 0.1
+CLIMB_SCALE = 0.3
+
+
+def body_features(motion: Motion):
+    """How the whole body moves and stands, which the root-less pose does not say: a list of
+    blocks, each ``(n, k)`` in units of its scale (see :data:`SPEED_SCALE`), so the kernel
+    measures them with a bandwidth of 1 whatever else the take holds: the root's travel over
+    the floor (speed and turn rate, :func:`travel_features`), its height
+    (:func:`height_features`) and its climb rate (:func:`climb_features`).
+
+    Empty without an up, a root translation or the skeleton's size (``meta["rest_height"]``):
+    a person's speed or height means nothing without the size of the person."""
+    size = motion.meta.get("rest_height") if motion.meta else None
+    height = height_features(motion)
+    if height is None or size is None or not np.isfinite(size) or not size > 0:
+        return []
+    blocks = []
+    travel = travel_features(motion)
+    if travel is not None:
+        blocks.append(travel / np.array([size * SPEED_SCALE, TURN_SCALE]))
+    blocks.append(height / (size * HEIGHT_SCALE))
+    blocks.append(climb_features(motion) / (size * CLIMB_SCALE))
+    return blocks

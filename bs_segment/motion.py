@@ -10,7 +10,7 @@ import numpy as np
 
 from .errors import MotionError
 
-__all__ = ["Joint", "Motion", "JOINT_KINDS", "FPS_RANGE", "MAX_ABS_VALUE", "check_fps"]
+__all__ = ["Joint", "Motion", "JOINT_KINDS", "FPS_RANGE", "MAX_ABS_VALUE", "check_fps", "rest_height"]
 
 JOINT_KINDS = ("euler", "quaternion", "axis_angle", "translation", "raw")
 
@@ -19,6 +19,18 @@ FPS_RANGE = (1.0, 10000.0)
 #: Largest magnitude of a value: frame distances are computed in single precision, whose
 #: squares (summed over a few hundred channels) overflow past about 1e18.
 MAX_ABS_VALUE = 1e15
+
+
+def rest_height(points, up):
+    """How far the root stands over the lowest of a skeleton's rest-pose joint positions
+    ``points`` (the root at the origin) along ``up``: the readers' ``Motion.meta["rest_height"]``,
+    the body's own size (``features.body_features``); None where no joint lies below the root."""
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    up = np.asarray(up, dtype=np.float64)
+    if not P.size or not np.all(np.isfinite(P)) or not np.linalg.norm(up) > 0:
+        return None
+    h = -float((P @ (up / np.linalg.norm(up))).min())
+    return h if h > 0 else None
 
 
 def check_fps(fps, what="frame rate"):

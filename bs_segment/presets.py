@@ -97,12 +97,13 @@ PARAMETERS = {
     "n_cuts": (_num(0, 10000, integer=True), "kernel: cut the take exactly this many times (0: as many as the "
                                             "penalty pays for)"),
     "cut_penalty": (_num(0.0, 3600.0, lo_open=True),
-                    "kernel: the price of a cut, in half-lives of kernel cost: what a cut must save, counted in "
-                    "the samples a pose stays like itself on this take (change_points.half_life; a clip that "
-                    "repeats one pose costs 0, one whose poses are all unlike each other about its length in "
-                    "samples); also the price that keeps two clips apart as different behaviours"),
-    "body_weight": (_num(0.0, 1000.0), "kernel: the root's travel over the floor (speed, turn rate) and its height "
-                                       "each weigh as much as this many joints in the cut criterion (0: poses only)"),
+                    "kernel: the price of a cut, in shortest clips (min_segment_seconds, a second at least) of kernel "
+                    "cost: a cut is made where the clips it separates are coded more cheaply apart by this share of "
+                    "a shortest clip's frames being wholly unlike their clip; also the price that keeps two clips "
+                    "apart as different behaviours"),
+    "body_share": (_num(0.0, 1.0), "kernel: the share of the cut criterion given to the whole body (the root's travel "
+                                   "over the floor, height and climb rate); the joints' poses share the rest (0: poses "
+                                   "only; 1: the body only)"),
     "refine_seconds": (_num(0.0, 60.0), "kernel: each cut is placed at the source rate within this many seconds "
                                         "(0: where the analysis rate puts it)"),
     "cycle_rule": (_choice(("windows", "self_similarity")),
@@ -130,9 +131,9 @@ PRESETS = {
         "lone_letter_seconds": 5.0,
         "min_segment_seconds": 3.0,
         "n_cuts": 0,
-        "cut_penalty": 2.6,
+        "cut_penalty": 0.2,
         "refine_seconds": 0.0,
-        "body_weight": 0.0,
+        "body_share": 0.0,
         "cycle_rule": "windows",
         "bones": None,
         "block": 1024,
@@ -141,11 +142,11 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
-    refine_seconds=0.5, body_weight=1.0, cycle_rule="self_similarity")
+    refine_seconds=0.5, body_share=0.5, cycle_rule="self_similarity")
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
 #: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
-#: ``cut_penalty``, ``refine_seconds`` and ``body_weight`` are searched on every fold of its
+#: ``cut_penalty``, ``refine_seconds`` and ``body_share`` are searched on every fold of its
 #: take-out (``bench/take_out.py``); ``min_segment_seconds`` is the user's shortest clip.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
@@ -168,10 +169,10 @@ DEFAULT_CHANGES = {
     "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
     "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
                       "looking like itself (a transition goes with the behaviour it leads into)",
-    "body_weight": "1 (one joint's worth each): the pose leaves the root out, but a walk travels and turns where a "
-                   "punch stands, and sitting, crouching and standing carry the pelvis at different heights; how fast "
-                   "the root goes over the floor and turns, and how high it is, say so without saying where or which "
-                   "way (heavier weights were searched by the take-out, bench/take_out.py)",
+    "body_share": "0.5: the pose leaves the root out, but a walk travels where a punch stands, and sitting, "
+                  "crouching and standing carry the pelvis at different heights; the root's travel, height and climb "
+                  "rate, in the skeleton's own size, say so without saying where or which way (the share is chosen "
+                  "by the take-out, bench/take_out.py)",
     "cycle_rule": "self_similarity (periods.py): a clip's cycle is the lag at which its poses come back, measured "
                   "on the clip itself; the key word's windows mix the transition letters into the cycle",
 }

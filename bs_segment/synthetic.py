@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motion import Joint, Motion
+from .motion import Joint, Motion, rest_height
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
@@ -66,7 +66,20 @@ def cmu_like_motion(values, fps, frame_start=1, source=None):
         joints.append(Joint(bone, "euler", tuple(range(col, col + len(dofs))), order=dofs.upper()))
         col += len(dofs)
     return Motion(values=values, channels=channels, joints=joints, fps=fps, frame_start=frame_start,
-                  source=source, meta={"format": "synthetic", "up": (0.0, 1.0, 0.0)})
+                  source=source, meta={"format": "synthetic", "up": UP, "rest_height": rest_height(_rest_points(), UP)})
+
+
+#: The generated root's height over the floor (``root.ty``); +Y is up, as in the ASF/AMC files written.
+ROOT_HEIGHT = 17.0
+UP = (0.0, 1.0, 0.0)
+
+
+def _rest_points():
+    """The end of every bone of the written skeleton (:data:`_ACCLAIM_BONES`) in its rest pose."""
+    ends = {"root": np.zeros(3)}
+    for bone, (parent, direction, length) in _ACCLAIM_BONES.items():  # parents first
+        ends[bone] = ends[parent] + length * np.asarray(direction) / np.linalg.norm(direction)
+    return list(ends.values())
 
 
 def _behaviour(rng, n_ch):
@@ -152,7 +165,7 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
         joints += _slow_sines(np.random.default_rng([seed, 1]), t, drift_deg, (20.0, 40.0), n_ch)
     root = np.zeros((n, 6))
     root[:, 2] = np.cumsum(np.full(n, 0.05))
-    root[:, 1] = 17.0
+    root[:, 1] = ROOT_HEIGHT
     values = np.hstack([root, joints])
     motion = cmu_like_motion(values, fps, frame_start=1, source=f"synthetic-seed{seed}")
     cuts = [int(c) for c in bounds[1:-1]]

@@ -17,7 +17,7 @@ Clips are then grouped by the criterion that groups clips within a take
 (``change_points.group_clips``): two groups are one behaviour while coding them together
 costs less than a penalty more than coding them apart, the cost counted in seconds of
 clip: ``n_a n_b / (n_a + n_b) |m_a - m_b|^2`` (:func:`group_embeddings`). The penalty is a
-share of the library's spread (:func:`spread`), as the take's is counted in its half-lives. That is Ward's
+share of the library's spread (:func:`spread`), as the take's is counted in its shortest clips. That is Ward's
 criterion, which is *reducible*, so the greedy merges below the penalty are found by the
 nearest-neighbour chain in memory linear in the clips (Murtagh 1983), the same groups the
 greedy order gives.
@@ -270,7 +270,7 @@ def embed_clips(clips, *, features, travel_weight=TRAVEL_WEIGHT, posture_weight=
 def spread(E, sizes):
     """What coding every clip as one behaviour costs: ``sum_i n_i |m_i - m|^2`` (``m`` the
     size-weighted mean); the library's penalty is a share of it, so it means the same in a
-    library of ten takes and of a thousand (as the take's is counted in its half-lives)."""
+    library of ten takes and of a thousand (as the take's is counted in its shortest clips)."""
     E = np.asarray(E, dtype=np.float64)
     w = np.asarray(sizes, dtype=np.float64)
     if E.shape[0] == 0:

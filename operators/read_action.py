@@ -13,6 +13,7 @@ import numpy as np
 
 from ..bs_segment import Joint, Motion
 from ..bs_segment.errors import MotionError
+from ..bs_segment.motion import rest_height
 from . import compat
 
 __all__ = ["ReadError", "ActionSource", "find_source", "read_motion"]
@@ -178,6 +179,7 @@ def read_motion(source, *, bones=None):
                 joints.append(Joint(pbone.name + ".location", "translation",
                                     add(block, [pbone.name + s for s in (".lx", ".ly", ".lz")]), is_root=True))
                 meta["up"] = _up_in_bone_frame(obj, pbone)
+                meta["rest_height"] = _rest_height(obj, pbone)
 
     if not joints:
         raise ReadError(f"Action '{source.action.name}' has no rotation F-curves for the bones of '{obj.name}'")
@@ -198,6 +200,16 @@ def _up_in_bone_frame(obj, pbone):
     m = np.array(obj.matrix_world.to_3x3(), dtype=np.float64) @ np.array(pbone.bone.matrix_local.to_3x3(),
                                                                           dtype=np.float64)
     return tuple(float(v) for v in m.T @ np.array([0.0, 0.0, 1.0]))
+
+
+def _rest_height(obj, root):
+    """How far ``root``'s head stands over the lowest bone end of the armature's rest pose, along
+    the world's up, in the armature's units (those of the root's location channels)."""
+    m = np.array(obj.matrix_world.to_3x3(), dtype=np.float64)
+    up = m.T @ np.array([0.0, 0.0, 1.0])
+    head = np.array(root.bone.head_local, dtype=np.float64)
+    ends = [np.array(v, dtype=np.float64) - head for b in obj.data.bones for v in (b.head_local, b.tail_local)]
+    return rest_height(ends, up)
 
 
 def _escape(name):

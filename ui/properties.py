@@ -80,10 +80,10 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     cut_penalty: FloatProperty(
         name="Cut Threshold",
-        description="How much a cut must make the clips easier to tell apart before it is made, in half-lives "
-                    "(the time a pose of this action takes to become half as alike to itself; Default preset); "
-                    "higher = fewer, longer clips. Two clips that are told apart by less are one behaviour",
-        default=float(_DEFAULTS.get("cut_penalty") or 2.6), min=0.001, soft_max=10.0, precision=2,
+        description="How much a cut must make the clips easier to tell apart before it is made, as a share of "
+                    "the shortest clip's frames being wholly unlike their clip (Default preset); higher = fewer, "
+                    "longer clips. Two clips that are told apart by less are one behaviour",
+        default=float(_DEFAULTS.get("cut_penalty") or 0.2), min=0.001, soft_max=2.0, precision=2,
     )
     neighbor_share: FloatProperty(
         name="Close Pose Pairs",

@@ -72,6 +72,20 @@ class Skeleton:
         """Names of the bones that AMC frames carry values for (root first)."""
         return ["root"] + [b.name for b in self.bones.values() if b.name != "root" and b.dofs]
 
+    def rest_points(self):
+        """The end of every bone in the rest pose, the root at the origin (file length units,
+        as the root's translation): each bone runs ``length`` along its global ``direction``
+        from its parent's end."""
+        ends = {"root": np.zeros(3)}
+
+        def end(name):
+            if name not in ends:
+                b = self.bones[name]
+                ends[name] = end(b.parent) + b.length * np.asarray(b.direction, dtype=np.float64)
+            return ends[name]
+
+        return [end(name) for name in self.bones]
+
     def chain(self, name):
         """Bone names from the root down to ``name``."""
         out = []

@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
-from ..motion import Joint, Motion, check_fps
+from ..motion import Joint, Motion, check_fps, rest_height
 from ._text import read_lines
 
 __all__ = ["read_bvh", "BvhJoint"]
@@ -179,4 +179,23 @@ def read_bvh(path) -> Motion:
         col += len(j.channels)
     return Motion(values=values, channels=channels, joints=mjoints, fps=1.0 / frame_time,
                   frame_start=1, source=os.path.basename(path),
-                  meta={"format": "bvh", "hierarchy": joints, "up": (0.0, 1.0, 0.0)})
+                  meta={"format": "bvh", "hierarchy": joints, "up": UP,
+                        "rest_height": rest_height(_rest_points(joints), UP)})
+
+
+#: BVH's convention: +Y is up.
+UP = (0.0, 1.0, 0.0)
+
+
+def _rest_points(joints):
+    """Every joint's and end site's rest position, the root at the origin (offsets add up
+    along the hierarchy: a BVH rest pose has no rotation)."""
+    at = {}
+    points = []
+    for k, j in enumerate(joints):  # parents come before their children
+        here = at[j.parent] + j.offset if k and j.parent in at else np.zeros(3)
+        at[j.name] = here
+        points.append(here)
+        if j.end_site is not None:
+            points.append(here + j.end_site)
+    return points

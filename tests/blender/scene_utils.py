@@ -67,7 +67,9 @@ def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='L
     ``mode``: "euler" (XYZ bones, only the motion's axes keyed), "quaternion", "axis_angle".
     ``step``: key every ``step``-th frame (1 = every frame, the foreach_get path).
     The root bone has no parent and carries the root rotation and location: the location
-    rises along one axis, or with ``root_travel`` it is the motion's root translation.
+    rises along one axis, or with ``root_travel`` it is the motion's root translation (and the
+    root bone stands ``motion.meta["rest_height"]`` over the other bones' ends, the rest height
+    Blender's reader then finds).
     """
     scene = bpy.context.scene
     scene.render.fps = FPS
@@ -86,6 +88,9 @@ def build_rig(bpy, motion, *, mode="euler", step=1, name="Rig", interpolation='L
         eb.tail = (0.0, 0.1 * k, 0.5)
         if j.is_root:
             root = eb
+            if root_travel and motion.meta.get("rest_height"):  # the root stands the skeleton's size over the rest
+                eb.head = (0.0, 0.0, motion.meta["rest_height"])
+                eb.tail = (0.0, 0.0, motion.meta["rest_height"] + 0.5)
         elif root is not None:
             eb.parent = root
     bpy.ops.object.mode_set(mode='OBJECT')

@@ -7,7 +7,7 @@ import pytest
 
 import bs_segment as bs
 from bs_segment import evaluate
-from bs_segment.change_points import (cuts_for_count, group_clips, half_life, kernel_features, penalized_cuts,
+from bs_segment.change_points import (cuts_for_count, group_clips, kernel_features, penalized_cuts,
                                       refine_cuts, segment_costs, standardize)
 from bs_segment.features import travel_features
 from bs_segment.errors import ParameterError
@@ -235,34 +235,17 @@ def _circle(n, period, phase=0.0):
     return np.column_stack([np.cos(2 * np.pi * t / period), np.sin(2 * np.pi * t / period)])
 
 
-def test_half_life_of_a_cycle_is_the_lag_where_its_similarity_halves():
-    # unit rows going round a circle: similarity cos(2 pi lag / period), mean similarity 0
-    assert half_life(_circle(600, 60), held=100) == pytest.approx(10.0, abs=0.1)   # cos = 1/2 at period / 6
-    assert half_life(_circle(600, 120), held=100) == pytest.approx(20.0, abs=0.1)
-    assert half_life(_circle(600, 600), held=40) == 40.0      # every pose alike 40 samples on: as slow as measured
-    assert half_life(_circle(600, 240), held=45) == pytest.approx(40.0, abs=0.5)  # found just under the horizon
-
-
-def test_held_poses_are_left_out_of_the_half_life():
-    cycle = _circle(420, 60)
-    for share in (0.3, 0.6, 0.8):                   # the same cycle after a hold of its first pose
-        k = int(len(cycle) * share / (1 - share))
-        held = np.vstack([np.repeat(cycle[:1], k, axis=0), cycle])
-        assert half_life(held, held=45) == pytest.approx(half_life(cycle, held=45), rel=0.1)
-    assert half_life(np.ones((50, 3)), held=10) == 1.0                       # never moves
-
-
-def test_the_price_in_half_lives_gives_the_same_cuts_at_half_speed():
+def test_a_price_in_shortest_clips_gives_the_same_cuts_at_half_speed():
     """The same take played at half speed (every sample twice): every clip costs twice as
-    much, a pose stays like itself twice as long, so the same price cuts it in the same
-    places."""
+    much and the shortest clip holds twice the samples, so the same price in shortest clips
+    (``clips.kernel_segments``) cuts it in the same places."""
     rng = np.random.default_rng(2)
     parts = [_circle(90, 30), _circle(60, 12) + [4.0, 0.0], _circle(80, 20) + [0.0, 4.0]]
     X = np.vstack(parts) + 0.05 * rng.normal(size=(230, 2))
     phi, _ = kernel_features(X, n_landmarks=230)
     slow = np.repeat(phi, 2, axis=0)
-    fast_cuts = penalized_cuts(phi, penalty=0.5 * half_life(phi, held=60), min_size=20)
-    slow_cuts = penalized_cuts(slow, penalty=0.5 * half_life(slow, held=120), min_size=40)
+    fast_cuts = penalized_cuts(phi, penalty=0.2 * 20, min_size=20)
+    slow_cuts = penalized_cuts(slow, penalty=0.2 * 40, min_size=40)
     assert fast_cuts == [90, 150]
     assert slow_cuts == [2 * c for c in fast_cuts]
 
@@ -301,7 +284,58 @@ def test_height_is_the_roots_height_along_the_readers_up():
 @pytest.mark.parametrize("kind", ["drop", "walk"])
 def test_a_sit_down_or_a_walk_off_is_cut_where_the_root_changes(kind):
     m = _body_take(**({"drop": 8.0} if kind == "drop" else {"walk": 40.0}))
-    assert bs.segment(m, body_weight=0.0).cuts == []                  # the joints alone see one behaviour
+    assert bs.segment(m, body_share=0.0).cuts == []                   # the joints alone see one behaviour
     assert abs(bs.segment(m, n_cuts=1).cuts[0] - 1200) <= 60          # told one cut: where the root changes
-    r = bs.segment(m, body_weight=12.0)                                # weighed as 12 joints, found unasked
+    r = bs.segment(m)                                                  # the default's share: found unasked
     assert len(r.cuts) == 1 and abs(r.cuts[0] - 1200) <= 60
+    r = bs.segment(m, body_share=1.0)                                  # the body alone sees it too
+    assert len(r.cuts) == 1 and abs(r.cuts[0] - 1200) <= 60
+
+
+def test_the_body_is_measured_in_the_skeletons_size():
+    """A root 8 units lower is 8 / (HEIGHT_SCALE * L) bandwidths lower, a walk of 40 units a
+    second is 40 / (SPEED_SCALE * L) bandwidths fast, and the climb rate of the 0.25 s drop
+    peaks at 8 / 0.25 units a second (smoothed over as long); a person twice the size, doing
+    the same, has the same body blocks."""
+    from bs_segment import features as F
+
+    m = _body_take(drop=8.0)
+    L = m.meta["rest_height"]
+    travel, height, climb = F.body_features(_body_take(drop=8.0, walk=40.0))
+    assert abs(height[:1000].mean() - height[1300:].mean() - 8.0 / (F.HEIGHT_SCALE * L)) < 0.05
+    # (the take's jitter of 0.05 units a frame adds a little speed to every frame)
+    assert np.median(travel[1300:, 0]) == pytest.approx(40.0 / (F.SPEED_SCALE * L), rel=0.03)
+    assert np.median(travel[:1000, 0]) < 0.3 * np.median(travel[1300:, 0])
+    rate = climb[:, 0] * F.CLIMB_SCALE * L
+    assert abs(rate.min() + 8.0 / 0.25) < 0.5 and abs(int(np.argmin(rate)) - 1215) <= 3   # mid-ramp
+    assert abs(rate[30:1100]).max() < 1.0 and abs(rate[1400:-30]).max() < 1.0   # (the ends hold their first step)
+    big = _body_take(drop=8.0, walk=40.0)
+    big.values[:, :3] *= 2.0
+    big.meta["rest_height"] = 2.0 * L
+    for a, b in zip(F.body_features(big), F.body_features(_body_take(drop=8.0, walk=40.0))):
+        assert np.allclose(a, b)
+    del m.meta["rest_height"]                          # no size: no body blocks, the pose alone
+    assert F.body_features(m) == []
+    assert bs.segment(m).cuts == bs.segment(m, body_share=0.0).cuts
+
+
+def test_the_rest_height_is_the_roots_height_over_the_lowest_joint(tmp_path):
+    """BVH: offsets add up down the hierarchy (end sites too); ASF: each bone runs its length
+    along its direction from its parent's end."""
+    from bs_segment.motion import rest_height
+    from bs_segment.synthetic import acclaim_skeleton_text
+
+    bvh = tmp_path / "leg.bvh"
+    bvh.write_text("HIERARCHY\nROOT hips\n{\n OFFSET 5 90 0\n CHANNELS 6 Xposition Yposition Zposition "
+                   "Zrotation Xrotation Yrotation\n JOINT knee\n {\n  OFFSET 1 -40 0\n  CHANNELS 3 Zrotation "
+                   "Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 -45 3\n  }\n }\n JOINT chest\n {\n"
+                   "  OFFSET 0 30 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n  End Site\n  {\n   OFFSET 0 20 0\n"
+                   "  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.02\n" + "0 90 0 0 0 0 0 0 0 0 0 0\n" * 2)
+    assert bs.read_motion(bvh).meta["rest_height"] == pytest.approx(85.0)   # 40 + 45 below the hips
+    asf = tmp_path / "s.asf"
+    asf.write_text(acclaim_skeleton_text())
+    # femur and tibia 7.96 and 7.98 at 0.94 of their length down, the foot 2.37 at 0.3 / |(0, -0.3, 0.95)|
+    foot = 2.37 * 0.3 / np.hypot(0.3, 0.95)
+    want = (7.96 + 7.98) * 0.94 / np.hypot(0.34, 0.94) + foot
+    assert rest_height(bs.read_asf(asf).rest_points(), (0, 1, 0)) == pytest.approx(want)
+    assert rest_height([[0, 1, 0], [0, 2, 0]], (0, 1, 0)) is None          # nothing below the root
