@@ -143,20 +143,18 @@ def test_edit_loop_keeps_names_and_one_marker_per_cut(session):
     assert split["clips"][:i] + split["clips"][i + 1:] == before[:i] + before[i + 1:]
 
 
-@pytest.mark.xfail(strict=True, reason="known weakness: with the body-share cuts, 86_01's walk clip loops with a "
-                                       "rotation step at the seam above 1.5x the largest inside (a bone's Euler "
-                                       "angles switch their set near gimbal lock; issue 21's note)")
 def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
     _r, log = session
     cycles = log["checks"]["cycles"]
     assert log["drawn"].get("BSSEG_OT_extract_cycle.draw", 0) > 0 and log["drawn"].get("BSSEG_OT_merge_behaviors.draw", 0) > 0
     for travel in ("IN_PLACE", "CARRY"):
         got = cycles[travel]
+        got["clip"] = log["checks"].get("cycle_clip")
         assert got["result"] == ["FINISHED"], got
         tag, steps = got["tag"], got["steps"]
         assert tag["travel"] == travel and tag["root_bone"] and tag["loop_travel_cm"] > 20, tag
         for what in ("root_cm", "rotation_deg"):        # no step across the seam beyond the largest inside a loop
-            assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps)
+            assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps, got["clip"])
         travel_m = (steps["travel_m"][0] ** 2 + steps["travel_m"][1] ** 2) ** 0.5
         if travel == "IN_PLACE":
             assert travel_m < 0.01, steps                # three loops, no travel
