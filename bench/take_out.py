@@ -190,10 +190,23 @@ def leave_one_out(trials, *, kcpd=None, kcpd_told=None, log=lambda m: None):
     cmu_units = {unit_of(t) for t in judged if t.group == "cmu"}
     everything = choose(ours, judged, cmu_units, shipped) if cmu_units else shipped
     return {"folds": folds, "in_sample_default": ours.get(shipped, {}), "scores": ours,
+            "posture_on_all": _posture_on_all(ours, judged),
             "chosen_on_all": {"setting": dict(everything), "objective": objective(ours[everything], judged, cmu_units),
                               "shipped_objective": objective(ours[shipped], judged, cmu_units)},
             "n": {grp: (sum(1 for t in judged if t.group == grp), sum(t.n_true for t in judged if t.group == grp))
                   for grp in dict.fromkeys(t.group for t in judged)}}
+
+
+def _posture_on_all(ours, judged):
+    """The setting chosen on every Human3.6M performer (ties: the ``posture`` preset's), beside
+    that preset's: ``{"setting", "objective", "preset", "preset_objective"}``, or None."""
+    units = {unit_of(t) for t in judged if t.group == "h36m"}
+    if not units:
+        return None
+    preset = _frozen({k: PRESETS["posture"][k] for k in OUR_GRID})
+    g = choose(ours, judged, units, preset)
+    return {"setting": dict(g), "objective": objective(ours[g], judged, units), "preset": dict(preset),
+            "preset_objective": objective(ours[preset], judged, units) if preset in ours else None}
 
 
 def _mean_ari(tests, runs):
@@ -325,7 +338,17 @@ def render_performers(result, floor_seconds):
             "is right within 0.5 s of a change; every value chosen from data is chosen on the other three "
             "performers, then the held performer is scored)\n" + table(rows, header, set())
             + "\nthe shipped default (chosen on the CMU takes, on none of these performers), per performer: "
-            + _shipped_on(result, folds))
+            + _shipped_on(result, folds) + _posture_line(result["posture_on_all"]))
+
+
+def _posture_line(p):
+    if not p:
+        return ""
+    same = "the posture preset is that setting" if p["setting"] == p["preset"] else (
+        f"the posture preset ({_chose(p['preset'])}) is NOT that setting"
+        + (f": F1 {p['preset_objective']:.3f} there" if p["preset_objective"] is not None else " (not in the grid)"))
+    return (f"\nchosen on all four performers: {_chose(p['setting'])} (F1 {p['objective']:.3f} with the "
+            f"{SHORT_FLOOR_SECONDS:g} s shortest clip); {same}")
 
 
 def _shipped_on(result, folds):

@@ -9,6 +9,8 @@ it groups the clips with the kernel cost (``cut_penalty``) like the default.
 place where it differs from ``paper`` is listed in ``DEFAULT_CHANGES`` with its reason.
 Every constant of ``default`` is in seconds or in units of the data's own scale (``d_c``,
 the largest density), so it carries across frame rates and skeleton units.
+
+``posture`` is ``default`` for posture and locomotion cuts: the whole body alone, 1 s clips.
 """
 
 from __future__ import annotations
@@ -143,6 +145,13 @@ PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
     refine_seconds=0.5, body_share=0.5, cycle_rule="self_similarity")
+
+#: Cuts where the whole body's posture or locomotion changes (standing, walking, sitting down,
+#: on a chair, standing up, leaning down), not where a gesture of the arms does: the values
+#: every Human3.6M performer's fold of the take-out chose (``bench/take_out.py``; the bench
+#: prints whether they are still the ones chosen on all four performers): the body alone, the
+#: cuts where the analysis rate puts them, a shortest clip of 1 s (those behaviours last 1-3 s).
+PRESETS["posture"] = dict(PRESETS["default"], body_share=1.0, refine_seconds=0.0, min_segment_seconds=1.0)
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
 #: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of

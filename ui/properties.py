@@ -44,11 +44,14 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     preset: EnumProperty(
         name="Preset",
         description="Starting values for the analysis: Default is the benchmarked setting, "
-                    "Paper the published method as written",
+                    "Posture the same for posture and locomotion only, Paper the published method as written",
         items=(
             ('default', "Default", "The benchmarked setting: compares the bones' rotations and how the root "
                                    "travels, cuts where the clips are told apart best for the price of a cut, "
                                    "and reads each clip's cycle from its poses"),
+            ('posture', "Posture", "Cuts where the whole body's posture or locomotion changes (standing, "
+                                   "walking, sitting, standing up, leaning down), not at gestures of the arms; "
+                                   "clips of 1 s and more"),
             ('paper', "Paper", "The paper's method literally: raw Euler angles at the source rate"),
         ),
         default='default',

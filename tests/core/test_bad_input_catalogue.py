@@ -247,7 +247,7 @@ CASES = [
     ("theta-out-of-range", _take, ["segment", "take.csv", "--fps", "30", "--theta", "3"],
      "theta must be < 1.0, got 3.0"),
     ("unknown-preset", _take, ["segment", "take.csv", "--fps", "30", "--preset", "fast"],
-     "argument --preset: invalid choice: 'fast' (choose from 'default', 'paper') (try --help)"),
+     "argument --preset: invalid choice: 'fast' (choose from 'default', 'paper', 'posture') (try --help)"),
     ("unknown-command", None, ["frobnicate"],
      "argument command: invalid choice: 'frobnicate' (choose from 'segment', 'evaluate', 'library', 'similar', 'demo') (try "
      "--help)"),

@@ -339,3 +339,17 @@ def test_the_rest_height_is_the_roots_height_over_the_lowest_joint(tmp_path):
     want = (7.96 + 7.98) * 0.94 / np.hypot(0.34, 0.94) + foot
     assert rest_height(bs.read_asf(asf).rest_points(), (0, 1, 0)) == pytest.approx(want)
     assert rest_height([[0, 1, 0], [0, 2, 0]], (0, 1, 0)) is None          # nothing below the root
+
+
+def test_the_posture_preset_cuts_where_the_body_changes_not_where_a_gesture_does():
+    """From row 1200 the joints swing in another pattern while the root stands as before (a
+    gesture); from row 2400 the root is 8 units lower (a sit-down). The default cuts at both;
+    ``posture`` (the body alone, 1 s clips) only where the root drops."""
+    m = _body_take(drop=8.0, at=2400, n=3600)
+    rng = np.random.default_rng(1)
+    t = np.arange(1200, m.n_frames) / m.fps
+    m.values[1200:, 6:] = 25.0 * np.sin(2 * np.pi * 1.7 * t[:, None] + rng.uniform(0, 2 * np.pi, 56)) + 30.0
+    default = bs.segment(m).cuts
+    assert len(default) == 2 and abs(default[0] - 1200) <= 60 and abs(default[1] - 2400) <= 60
+    posture = bs.segment(m, preset="posture").cuts
+    assert len(posture) == 1 and abs(posture[0] - 2400) <= 30
