@@ -149,12 +149,11 @@ def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
     assert log["drawn"].get("BSSEG_OT_extract_cycle.draw", 0) > 0 and log["drawn"].get("BSSEG_OT_merge_behaviors.draw", 0) > 0
     for travel in ("IN_PLACE", "CARRY"):
         got = cycles[travel]
-        got["clip"] = log["checks"].get("cycle_clip")
         assert got["result"] == ["FINISHED"], got
         tag, steps = got["tag"], got["steps"]
         assert tag["travel"] == travel and tag["root_bone"] and tag["loop_travel_cm"] > 20, tag
         for what in ("root_cm", "rotation_deg"):        # no step across the seam beyond the largest inside a loop
-            assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps, got["clip"])
+            assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps)
         travel_m = (steps["travel_m"][0] ** 2 + steps["travel_m"][1] ** 2) ** 0.5
         if travel == "IN_PLACE":
             assert travel_m < 0.01, steps                # three loops, no travel

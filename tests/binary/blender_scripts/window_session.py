@@ -248,7 +248,9 @@ def seam_steps(obj, act, root="root"):
         if any(idx):
             qs = [Euler([fc.evaluate(f) if fc else 0.0 for fc in idx], pb.rotation_mode).to_quaternion()
                   for f in frames]
-            rot.append([math.degrees(qs[i].rotation_difference(qs[i + 1]).angle) for i in range(len(frames) - 1)])
+            # the shortest arc: two Euler sets of one rotation can give quaternions of opposite sign
+            rot.append([math.degrees(min(a, 2 * math.pi - a)) for a in
+                        (qs[i].rotation_difference(qs[i + 1]).angle for i in range(len(frames) - 1))])
     steps["rotation_deg"] = [max(col) for col in zip(*rot)] if rot else [0.0]
     euler = [max(abs(curves[(f'pose.bones["{root}"].rotation_euler', i)].evaluate(frames[k + 1])
                      - curves[(f'pose.bones["{root}"].rotation_euler', i)].evaluate(frames[k]))
@@ -522,16 +524,8 @@ def session():
         edit["split"] = [several[-1], split_from, sorted(done), marker_state(rig(), bpy.context.scene)]
     redraw()
 
-    # Extract Cycle on the take's last walk with a cycle (its root travels; the edits above
-    # joined and split the clips before it), in place and carried on, the dialog drawn once
+    # Extract Cycle on the take (its root travels): in place and carried on, the dialog drawn once
     obj = rig()
-    clips = list(obj.bs_segment_clips)
-    walks = [c for c in clips if c.cycle_frames > 0 and c.name.startswith("Walk")]
-    last = max(walks, key=lambda c: c.start) if walks else None
-    which = {}
-    if last is not None:   # the behaviour's clips are numbered 1, 2, ... in time
-        which["clip"] = str(sorted(c.start for c in clips if c.number == last.number).index(last.start) + 1)
-    LOG["checks"]["cycle_clip"] = [which, [[c.name, c.start, c.end, c.cycle_frames] for c in clips]]
     with override(big, 'UI'):
         bpy.ops.bsseg.extract_cycle('INVOKE_DEFAULT')
     yield 0.5
@@ -540,7 +534,7 @@ def session():
     cycles = LOG["checks"].setdefault("cycles", {})
     for travel in ('IN_PLACE', 'CARRY'):
         with override(big, 'UI'):
-            r = bpy.ops.bsseg.extract_cycle(travel=travel, **which)
+            r = bpy.ops.bsseg.extract_cycle(travel=travel)
         act = next((a for a in bpy.data.actions if "bs_segment_clip" in a
                     and json.loads(a["bs_segment_clip"]).get("kind") == "cycle"), None)
         cycles[travel] = {"result": sorted(r), "tag": json.loads(act["bs_segment_clip"]) if act else None,
