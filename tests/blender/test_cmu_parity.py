@@ -156,6 +156,11 @@ def test_pose_distances_blender_vs_file(fresh, ia, cmu, take):
         for cb, cf in zip(fb.T, ff.T):
             scale = np.std(cb) / np.std(cf)
             assert np.allclose((cb - cb.mean()) / scale, cf - cf.mean(), atol=1e-3 * np.std(cf)), what.__name__
+    # the skeleton's size scales the same way, so the body blocks the criterion sees are the file's
+    scale = np.std(bs.features.height_features(blender_motion)) / np.std(bs.features.height_features(file_motion))
+    assert blender_motion.meta["rest_height"] == pytest.approx(scale * file_motion.meta["rest_height"], rel=1e-3)
+    for bb, bf in zip(bs.features.body_features(blender_motion), bs.features.body_features(file_motion)):
+        assert np.allclose(bb - bb.mean(axis=0), bf - bf.mean(axis=0), atol=2e-3 * max(np.std(bf), 1e-9))
 
 
 @pytest.mark.parametrize("take", ["86_01", "86_09"])
