@@ -12,6 +12,7 @@ Methods (``--methods``, comma separated):
 
 ``paper``      ``bs_segment.segment(motion, preset="paper")``: the paper, literally
 ``default``    ``bs_segment.segment(motion, preset="default")``
+``posture``    ``bs_segment.segment(motion, preset="posture")``: posture and locomotion only
 ``pca``        PCA segmentation, Barbič et al. 2004 (``bench/baselines/pca.py``)
 ``ppca``       PPCA segmentation, Barbič et al. 2004 (``bench/baselines/ppca.py``)
 ``kcpd-true``  ruptures KernelCPD (rbf, 30 fps z-scored pose) told the true number of cuts
@@ -346,6 +347,7 @@ LOW_FLOOR_SECONDS = 1.5
 METHODS = {
     "paper": Method("paper", "ours: paper preset", True),
     "default": Method("default", "ours: default preset", True),
+    "posture": Method("posture", "ours: posture preset", True),
     "told": Method("told", "ours told the true count", True),
     "floor": Method("floor", f"ours, shortest clip {LOW_FLOOR_SECONDS:g} s", True),
     "pca": Method("pca", "PCA (Barbic 2004)", False),
@@ -386,7 +388,7 @@ def run_method(method: Method, trial: Trial) -> dict:
     n = trial.n_frames
     out = {"method": method.key, "trial": trial.name}
     t0 = time.perf_counter()
-    if method.key in ("paper", "default", "told", "floor"):
+    if method.key in ("paper", "default", "posture", "told", "floor"):
         if method.key == "told":
             result = bs.segment(motion, n_cuts=trial.n_true)
         elif method.key == "floor":
@@ -855,7 +857,7 @@ def run_take_out(real, performers, runs_by_trial, method_keys):
         text.append(take_out.render_performers(result, take_out.SHORT_FLOOR_SECONDS))
     if real:
         fixed = {}
-        for key in ("floor", "kcpd-true", "pca", "ppca", "paper"):
+        for key in ("floor", "kcpd-true", "pca", "ppca", "paper", "posture"):
             if key in method_keys and all("error" not in runs_by_trial[t.name].get(key, {"error": 1}) for t in real):
                 fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"],
                                                       runs_by_trial[t.name][key]["n_reported"],
