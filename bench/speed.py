@@ -586,7 +586,8 @@ def spawn_binary(spec):
     try:
         shutil.copytree(REPO / "bs_segment", work / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
         (work / "bench").mkdir()
-        shutil.copy2(Path(__file__).resolve(), work / "bench" / "speed.py")
+        for f in ("speed.py", "reading.py"):   # speed.py imports reading.py
+            shutil.copy2(Path(__file__).resolve().parent / f, work / "bench" / f)
         (work / "home").mkdir()
         np.save(work / "values.npy", np.load(spec["values"])[: spec["n"]])
         inside = dict(spec, values=inner(work / "values.npy"), labels_out=inner(work / "labels.npy"))
