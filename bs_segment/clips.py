@@ -101,14 +101,11 @@ def cut_features(motion, X, groups, *, body_share):
     are: each joint's directions in their own spread, the body in its scales."""
     Z, blocks = standardize(X, groups, blocks=True)
     body = body_features(motion) if body_share > 0 else []
-    if not body or not blocks:
-        share = 1.0 if not blocks and body else 0.0
-    else:
-        share = float(body_share)
+    share = 0.0 if not body else float(body_share) if blocks else 1.0
     weights = [(1.0 - share) / max(len(blocks), 1)] * len(blocks)
     bandwidths = [None] * len(blocks)
     parts, at = [Z], Z.shape[1]
-    for b in body if share > 0 else []:
+    for b in body:
         parts.append(b)
         blocks = blocks + [list(range(at, at + b.shape[1]))]
         weights.append(share / len(body))

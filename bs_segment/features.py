@@ -221,9 +221,11 @@ def climb_features(motion: Motion):
     second, averaged over :data:`TRAVEL_SMOOTH_SECONDS`, or None (as :func:`height_features`).
     Sitting down, standing up and leaning down are where the height is on its way."""
     h = height_features(motion)
-    if h is None or h.shape[0] < 2:
-        return None
-    return _smoothed(np.gradient(h[:, 0])[:, None] * motion.fps, motion.fps)
+    return None if h is None or h.shape[0] < 2 else _climb(h, motion.fps)
+
+
+def _climb(h, fps):
+    return _smoothed(np.gradient(h[:, 0])[:, None] * fps, fps)
 
 
 #: The body's blocks are in the skeleton's own size ``L`` (``motion.meta["rest_height"]``: the
@@ -248,12 +250,12 @@ def body_features(motion: Motion):
     a person's speed or height means nothing without the size of the person."""
     size = motion.meta.get("rest_height") if motion.meta else None
     height = height_features(motion)
-    if height is None or size is None or not np.isfinite(size) or not size > 0:
+    if height is None or height.shape[0] < 2 or size is None or not np.isfinite(size) or not size > 0:
         return []
     blocks = []
     travel = travel_features(motion)
     if travel is not None:
         blocks.append(travel / np.array([size * SPEED_SCALE, TURN_SCALE]))
     blocks.append(height / (size * HEIGHT_SCALE))
-    blocks.append(climb_features(motion) / (size * CLIMB_SCALE))
+    blocks.append(_climb(height, motion.fps) / (size * CLIMB_SCALE))
     return blocks

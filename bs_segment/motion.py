@@ -10,7 +10,7 @@ import numpy as np
 
 from .errors import MotionError
 
-__all__ = ["Joint", "Motion", "JOINT_KINDS", "FPS_RANGE", "MAX_ABS_VALUE", "check_fps", "rest_height"]
+__all__ = ["Joint", "Motion", "JOINT_KINDS", "FPS_RANGE", "MAX_ABS_VALUE", "Y_UP", "check_fps", "rest_height"]
 
 JOINT_KINDS = ("euler", "quaternion", "axis_angle", "translation", "raw")
 
@@ -19,6 +19,8 @@ FPS_RANGE = (1.0, 10000.0)
 #: Largest magnitude of a value: frame distances are computed in single precision, whose
 #: squares (summed over a few hundred channels) overflow past about 1e18.
 MAX_ABS_VALUE = 1e15
+#: +Y is up: the convention of BVH, ASF/AMC and the generated takes (``Motion.meta["up"]``).
+Y_UP = (0.0, 1.0, 0.0)
 
 
 def rest_height(points, up):

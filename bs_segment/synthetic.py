@@ -17,7 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motion import Joint, Motion, rest_height
+from .io.asf import bone_ends
+from .motion import Y_UP, Joint, Motion, rest_height
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
@@ -66,20 +67,12 @@ def cmu_like_motion(values, fps, frame_start=1, source=None):
         joints.append(Joint(bone, "euler", tuple(range(col, col + len(dofs))), order=dofs.upper()))
         col += len(dofs)
     return Motion(values=values, channels=channels, joints=joints, fps=fps, frame_start=frame_start,
-                  source=source, meta={"format": "synthetic", "up": UP, "rest_height": rest_height(_rest_points(), UP)})
+                  source=source, meta={"format": "synthetic", "up": Y_UP,
+                                                   "rest_height": rest_height(bone_ends(_ACCLAIM_BONES), Y_UP)})
 
 
-#: The generated root's height over the floor (``root.ty``); +Y is up, as in the ASF/AMC files written.
+#: The generated root's height over the floor (``root.ty``).
 ROOT_HEIGHT = 17.0
-UP = (0.0, 1.0, 0.0)
-
-
-def _rest_points():
-    """The end of every bone of the written skeleton (:data:`_ACCLAIM_BONES`) in its rest pose."""
-    ends = {"root": np.zeros(3)}
-    for bone, (parent, direction, length) in _ACCLAIM_BONES.items():  # parents first
-        ends[bone] = ends[parent] + length * np.asarray(direction) / np.linalg.norm(direction)
-    return list(ends.values())
 
 
 def _behaviour(rng, n_ch):
@@ -322,7 +315,7 @@ at the second. The root
     v = motion.values.copy()
     v[:, 0] = np.cumsum(step * np.sin(h))
     v[:, 2] = np.cumsum(step * np.cos(h))
-    v[:, 1] = 17.0
+    v[:, 1] = ROOT_HEIGHT
     v[:, 3:6] = 0.0
     v[:, 4] = heading + np.where(walking, sway, 0.0)
     cuts = [end1, start2]

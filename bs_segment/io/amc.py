@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
-from ..motion import Joint, Motion, check_fps, rest_height
+from ..motion import Y_UP, Joint, Motion, check_fps, rest_height
 from . import _text
 from ._text import _read_bounded, is_number, lines_of, read_file
 from .asf import Skeleton, read_asf
@@ -103,11 +103,7 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     return Motion(values=values, channels=channels, joints=joints, fps=fps,
                   frame_start=first_frame, source=os.path.basename(path),
                   meta={"format": "amc", "skeleton": skel.source if skel is not None else None,
-                        "up": UP, "rest_height": rest_height(skel.rest_points(), UP) if skel is not None else None})
-
-
-#: ASF/AMC's convention: +Y is up.
-UP = (0.0, 1.0, 0.0)
+                        "up": Y_UP, "rest_height": rest_height(skel.rest_points(), Y_UP) if skel is not None else None})
 
 
 def _header_radians(line, radians):

@@ -74,17 +74,8 @@ class Skeleton:
 
     def rest_points(self):
         """The end of every bone in the rest pose, the root at the origin (file length units,
-        as the root's translation): each bone runs ``length`` along its global ``direction``
-        from its parent's end."""
-        ends = {"root": np.zeros(3)}
-
-        def end(name):
-            if name not in ends:
-                b = self.bones[name]
-                ends[name] = end(b.parent) + b.length * np.asarray(b.direction, dtype=np.float64)
-            return ends[name]
-
-        return [end(name) for name in self.bones]
+        as the root's translation; :func:`bone_ends`)."""
+        return bone_ends({b.name: (b.parent, b.direction, b.length) for b in self.bones.values() if b.name != "root"})
 
     def chain(self, name):
         """Bone names from the root down to ``name``."""
@@ -93,6 +84,23 @@ class Skeleton:
             out.append(name)
             name = self.bones[name].parent
         return out[::-1]
+
+
+def bone_ends(bones):
+    """The rest-pose end of every bone of ``bones`` (name -> ``(parent, direction, length)``,
+    ``direction`` in the global frame, any length) and of ``root`` at the origin: each bone runs
+    ``length`` along its direction from its parent's end."""
+    ends = {"root": np.zeros(3)}
+
+    def end(name):
+        if name not in ends:
+            parent, direction, length = bones[name]
+            d = np.asarray(direction, dtype=np.float64)
+            n = np.linalg.norm(d)
+            ends[name] = end(parent) + (length / n * d if n > 0 else 0.0)
+        return ends[name]
+
+    return [end(name) for name in ["root", *bones]]
 
 
 def _floats(path, lineno, tokens, count=None):

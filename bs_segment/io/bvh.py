@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
-from ..motion import Joint, Motion, check_fps, rest_height
+from ..motion import Y_UP, Joint, Motion, check_fps, rest_height
 from ._text import read_lines
 
 __all__ = ["read_bvh", "BvhJoint"]
@@ -179,12 +179,8 @@ def read_bvh(path) -> Motion:
         col += len(j.channels)
     return Motion(values=values, channels=channels, joints=mjoints, fps=1.0 / frame_time,
                   frame_start=1, source=os.path.basename(path),
-                  meta={"format": "bvh", "hierarchy": joints, "up": UP,
-                        "rest_height": rest_height(_rest_points(joints), UP)})
-
-
-#: BVH's convention: +Y is up.
-UP = (0.0, 1.0, 0.0)
+                  meta={"format": "bvh", "hierarchy": joints, "up": Y_UP,
+                        "rest_height": rest_height(_rest_points(joints), Y_UP)})
 
 
 def _rest_points(joints):

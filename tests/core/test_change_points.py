@@ -339,6 +339,8 @@ def test_the_rest_height_is_the_roots_height_over_the_lowest_joint(tmp_path):
     want = (7.96 + 7.98) * 0.94 / np.hypot(0.34, 0.94) + foot
     assert rest_height(bs.read_asf(asf).rest_points(), (0, 1, 0)) == pytest.approx(want)
     assert rest_height([[0, 1, 0], [0, 2, 0]], (0, 1, 0)) is None          # nothing below the root
+    assert rest_height([[0, np.nan, 0]], (0, 1, 0)) is None                 # a file's NaN or overflowed offsets:
+    assert rest_height([[0, -np.inf, 0]], (0, 1, 0)) is None                # no size, so the pose alone
 
 
 def test_the_posture_preset_cuts_where_the_body_changes_not_where_a_gesture_does():
