@@ -24,7 +24,10 @@ sees most pairs of poses near the median distance. Each joint's channels are whi
 together (:func:`standardize`) and ``h_j^2`` is that joint's median squared distance
 between poses (the usual median heuristic), so the criterion has no unit and no skeleton
 size in it: ``penalty`` is in samples of kernel cost (a sample wholly unlike its clip costs
-1), and the pipeline sets it in samples of the shortest clip (``clips.kernel_segments``).
+1). The pipeline sets it from the take itself (``clips.kernel_segments``): in seconds of the
+take's own spread (:func:`take_spread`, its cost per sample within stretches of a few
+seconds), so a take whose poses vary much within each behaviour pays more for a cut than a
+calm one, and the same motion at another speed or capture rate pays the same per behaviour.
 Blocks may also be given a fixed bandwidth in their own units (``bandwidths``): the
 body's blocks are in the skeleton's size (``features.body_features``), so how far apart two
 root speeds or heights are does not depend on what else the take holds.
@@ -44,8 +47,8 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "segment_costs",
-           "group_clips", "refine_cuts"]
+__all__ = ["standardize", "kernel_features", "penalized_cuts", "cuts_for_count", "cost_path", "take_spread",
+           "segment_costs", "group_clips", "refine_cuts"]
 
 #: Landmark samples of the kernel's feature map (more: a closer kernel, linearly slower).
 N_LANDMARKS = 256
@@ -174,6 +177,60 @@ def segment_costs(phi, bounds):
     """Kernel cost of each clip ``bounds[k] .. bounds[k + 1] - 1``."""
     c = _Costs(phi)
     return [float(c(np.array([a]), b)[0]) for a, b in zip(bounds[:-1], bounds[1:])]
+
+
+def take_spread(phi, *, stretch):
+    """The take's own spread: its kernel cost per sample when cut into stretches of ``stretch``
+    samples (a last stretch shorter than half of one joins the one before). Zero for a take
+    that repeats one pose; it grows with how much the poses vary within a few seconds, which is
+    what a cut inside one behaviour would save."""
+    n = phi.shape[0]
+    stretch = max(1, int(stretch))
+    bounds = list(range(0, n, stretch)) + [n]
+    if len(bounds) > 2 and bounds[-1] - bounds[-2] < stretch / 2:
+        del bounds[-2]
+    return float(sum(segment_costs(phi, bounds))) / max(n, 1)
+
+
+def cost_path(phi, *, min_size, max_cuts):
+    """``(costs, cuts)``: for every count ``k = 0 .. K`` (``K`` = ``max_cuts``, or fewer where
+    the take has no room for more clips of ``min_size``), the least summed clip cost with
+    exactly ``k`` cuts and those cuts (exact dynamic programming over all counts at once;
+    :func:`cuts_for_count` gives one of them). ``costs`` is a list of floats, ``cuts`` a list
+    of lists of samples."""
+    n = phi.shape[0]
+    _check(n, min_size)
+    K = max(0, min(int(max_cuts), n // min_size - 1))
+    S = np.zeros((n + 1, phi.shape[1]))
+    np.cumsum(phi, axis=0, out=S[1:])
+    q = np.zeros(n + 1)
+    np.cumsum(np.einsum("ij,ij->i", phi, phi), out=q[1:])
+    norms = np.einsum("ij,ij->i", S, S)
+    F = np.full((K + 1, n + 1), np.inf)
+    back = np.zeros((K + 1, n + 1), dtype=np.int64)
+    rows = np.arange(K)
+    for e in range(min_size, n + 1):
+        m = e - min_size + 1                       # starts 0 .. e - min_size
+        # |S[e] - S[s]|^2 by one matrix-vector product: the clip costs of every start at once
+        d2 = norms[e] + norms[:m] - 2.0 * (S[:m] @ S[e])
+        c = (q[e] - q[:m]) - d2 / (e - np.arange(m))
+        F[0, e] = c[0]
+        if K and m > 1:
+            total = F[:K, :m] + c[None, :]
+            k = np.argmin(total, axis=1)
+            F[1:, e] = total[rows, k]
+            back[1:, e] = k
+    costs, paths = [], []
+    for j in range(K + 1):
+        if not np.isfinite(F[j, n]):
+            break
+        cuts, e = [], n
+        for jj in range(j, 0, -1):
+            e = int(back[jj, e])
+            cuts.append(e)
+        costs.append(float(F[j, n]))
+        paths.append(cuts[::-1])
+    return costs, paths
 
 
 def _check(n, min_size):

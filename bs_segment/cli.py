@@ -161,7 +161,7 @@ def cmd_segment(args):
     t_read = time.perf_counter() - t0
     trial = _truth_for(args, motion)
     progress = _Progress(args.quiet)
-    result = segment(motion, preset=args.preset, progress=progress, **_overrides(args))
+    result = segment(motion, preset=args.preset, progress=progress, path=True, **_overrides(args))
     extra = None
     if trial is not None:
         pr = precision_recall([c + motion.frame_start for c in result.cuts], trial.windows)
@@ -204,6 +204,11 @@ def _print_summary(rep):
         cyc = f"{k['cycle_frames']:.1f} frames ({k['cycle_seconds']:.2f} s)" if k["cycle_frames"] else "-"
         print(f"key word {k['word']}: seen {k['count']} times, mean window {cyc}")
     print(f"cuts: {', '.join(map(str, rep['cuts'])) or 'none'}")
+    if rep.get("path"):
+        counts = [st["n_cuts"] for st in rep["path"]]
+        told = rep["params"].get("n_cuts")
+        print(f"count: {len(rep['cuts'])} cuts, {'as told' if told else 'chosen by the take'}; --n-cuts N gives another "
+              f"(the JSON report's path has the best cuts and their cost for {min(counts)}-{max(counts)} cuts)")
     for b in rep["behaviors"]:
         cyc = f", cycle {b['cycle_frames']:.1f} frames ({b['cycle_seconds']:.2f} s)" if b["cycle_frames"] else ""
         n = len(b["clips"])

@@ -8,14 +8,18 @@ cheaply together than apart are one behaviour, named by the key word covering mo
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
-from .change_points import cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts, standardize
+from .change_points import (cost_path, cuts_for_count, group_clips, kernel_features, penalized_cuts, refine_cuts,
+                            standardize, take_spread)
 from .cuts import Behavior, Segment, covering_word
 from .errors import ParameterError
 from .features import body_features
 
-__all__ = ["kernel_segments", "cut_features", "joint_groups", "MAX_CLIP_SECONDS"]
+__all__ = ["kernel_segments", "PathStep", "cut_features", "joint_groups", "cut_price", "MAX_CLIP_SECONDS",
+           "SPREAD_SECONDS", "PATH_MAX_SAMPLES"]
 
 
 def joint_groups(names):
@@ -26,19 +30,37 @@ def joint_groups(names):
     return list(groups.values())
 
 
-def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups=None):
-    """Clips and behaviours by the penalised kernel cost (``change_points.py``): the cuts
-    minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at the
-    source rate, then clips grouped by the same cost."""
+def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups=None, path_span=0):
+    """``(segments, behaviors, path)`` by the penalised kernel cost (``change_points.py``): the
+    cuts minimising it (``n_cuts`` of them when asked; ``given`` ones as they are), placed at
+    the source rate, then clips grouped by the same cost.
+
+    With ``path_span`` > 0 and the cuts searched, ``path`` lists the best segmentation of every
+    count within ``path_span`` of the chosen one, fewest first, as :class:`PathStep` (placed and
+    grouped the same way; cycles not measured), where the exact path is cheap
+    (:data:`PATH_MAX_SAMPLES`); otherwise it is empty."""
     n, fps = X.shape[0], motion.fps
     Z, blocks, weights, bandwidths = cut_features(motion, X, groups, body_share=p["body_share"])
     phi, _ = kernel_features(Z[::step], blocks, weights, bandwidths=bandwidths)
     afps = fps / step
     min_rows = max(1, int(round(p["min_segment_seconds"] * fps)))
     min_size = max(1, int(np.ceil(min_rows / step)))
-    # the price of a cut in samples of kernel cost: cut_penalty of the shortest clip (a second
-    # at least) wholly unlike its clip
-    penalty = p["cut_penalty"] * max(min_size, int(np.ceil(afps)))
+    penalty = cut_price(phi, afps, p["cut_penalty"])
+
+    def placed(coarse):
+        cuts = [c * step for c in coarse]
+        if p["refine_seconds"] > 0:
+            cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
+                               core_frames=int(round(REFINE_CORE_SECONDS * fps)),
+                               min_size=min(min_rows, step * min_size),
+                               gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
+        return cuts
+
+    def clips(cuts):
+        coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
+        return _segments_and_behaviors(n, cuts, group_clips(phi, coarse_bounds, penalty=penalty), labels, stretches)
+
+    path = []
     if given is not None:
         cuts = list(given)
     else:
@@ -52,21 +74,42 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
         else:
             coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size,
                                     max_size=max(2 * min_size, int(MAX_CLIP_SECONDS * afps)))
-        cuts = [c * step for c in coarse]
-        if p["refine_seconds"] > 0:
-            cuts = refine_cuts(Z, cuts, window=int(round(p["refine_seconds"] * fps)),
-                               core_frames=int(round(REFINE_CORE_SECONDS * fps)),
-                               min_size=min(min_rows, step * min_size),
-                               gap=max(1, int(round(REFINE_GAP_SECONDS * fps))), step=step)
-    coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
-    ids = group_clips(phi, coarse_bounds, penalty=penalty)
+        cuts = placed(coarse)
+        if path_span > 0 and phi.shape[0] <= PATH_MAX_SAMPLES:
+            costs, paths = cost_path(phi, min_size=min_size, max_cuts=len(coarse) + path_span)
+            for k in range(max(0, len(coarse) - path_span), len(costs)):
+                step_cuts = cuts if k == len(coarse) else placed(paths[k])
+                path.append(PathStep(k, costs[k], step_cuts, *clips(step_cuts)))
+    segments, behaviors = clips(cuts)
+    return segments, behaviors, path
+
+
+@dataclass(frozen=True)
+class PathStep:
+    """The best segmentation with ``n_cuts`` cuts: its summed clip cost (samples of kernel
+    cost), cuts (source rows), segments and behaviours."""
+
+    n_cuts: int
+    cost: float
+    cuts: list
+    segments: list
+    behaviors: list
+
+
+#: The exact path of counts (``change_points.cost_path``) is found for takes of at most this many
+#: analysis samples (about 5.5 min at 15 fps); its work grows with the square of the take.
+PATH_MAX_SAMPLES = 5000
+
+
+def _segments_and_behaviors(n, cuts, ids, labels, stretches):
+    """Segments between ``cuts`` with behaviour ``ids`` (one per clip), and the behaviours, each
+    named by the key word covering most of its frames (or its most frequent letter)."""
     bounds = [0] + list(cuts) + [n]
     units = [(s.start, s.end, s.word) for s in stretches]
     segments = [Segment(a, b - 1, bid, None, None) for a, b, bid in zip(bounds[:-1], bounds[1:], ids)]
     behaviors = []
     for bid in range(max(ids) + 1):
         clips = tuple(k for k, i in enumerate(ids) if i == bid)
-        # the behaviour's word: the key word covering most of its frames (or its most frequent letter)
         words = {}
         for k in clips:
             w = covering_word(units, labels, segments[k].start, segments[k].end)
@@ -75,6 +118,21 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
         behaviors.append(Behavior(bid, word, clips, None))
     segments = [Segment(s.start, s.end, s.behavior, behaviors[s.behavior].word, None) for s in segments]
     return segments, behaviors
+
+
+#: The take's own spread (``change_points.take_spread``) is read in stretches this long: longer
+#: than a behaviour's cycle, so a stretch holds what varies within one behaviour.
+SPREAD_SECONDS = 8.0
+
+
+def cut_price(phi, afps, seconds):
+    """The price of a cut in samples of kernel cost: ``seconds`` of the take's own spread (its
+    cost per sample within :data:`SPREAD_SECONDS` stretches, ``change_points.take_spread``).
+    A cut is made where the clips it separates are coded more cheaply apart than together by
+    more than that many seconds of the take's usual variation; the count so follows the take,
+    not one constant in kernel units."""
+    spread = take_spread(phi, stretch=int(round(SPREAD_SECONDS * afps)))
+    return float(seconds) * afps * max(spread, 1e-12)
 
 
 #: The cut search looks this far back for a clip's start: the work per sample stays bounded

@@ -20,7 +20,7 @@ into source frame numbers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -65,6 +65,13 @@ class Segmentation:
     behaviors: list
     feature_names: list = field(default_factory=list)
     timing_s: dict = field(default_factory=dict)
+    #: with ``segment(..., path=True)``: the best segmentation of every count near the chosen
+    #: one (``clips.PathStep``, fewest cuts first, cycles measured); else empty
+    path: list = field(default_factory=list)
+
+    def at_count(self, n_cuts):
+        """The :class:`~bs_segment.clips.PathStep` of ``n_cuts`` cuts on :attr:`path`, or None."""
+        return next((s for s in self.path if s.n_cuts == int(n_cuts)), None)
 
     @property
     def n_clusters(self) -> int:
@@ -75,7 +82,12 @@ class Segmentation:
         return None if frames is None else float(frames) / self.fps
 
 
-def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=None, **params) -> Segmentation:
+#: Counts on each side of the chosen one that ``segment(..., path=True)`` keeps.
+PATH_SPAN = 10
+
+
+def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=None, path=False,
+            **params) -> Segmentation:
     """Segment a motion into behaviours.
 
     Parameters
@@ -92,6 +104,11 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     cuts : sequence of int, optional
         Cut the take exactly here (0-based rows where a clip starts, increasing): no cut is
         searched; behaviours, key words and cycles are found for these clips.
+    path : bool
+        Also keep the best segmentation of every count within :data:`PATH_SPAN` of the chosen
+        one (:attr:`Segmentation.path`), to step to fewer or more cuts without a new analysis
+        (the ``default`` and ``posture`` presets, cuts searched, takes of up to
+        ``clips.PATH_MAX_SAMPLES`` analysis samples).
 
     Returns
     -------
@@ -132,15 +149,19 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     t2 = time.perf_counter()
     res, labels, runs, words, stretches = top.clustering, top.labels, top.runs, top.words, top.stretches
     report(0.8, "cuts")
+    steps = []
     if cuts is not None or p["analysis"] == "kernel":
-        segments, behaviors = kernel_segments(motion, X, step, p, labels, stretches, cuts,
-                                              groups=joint_groups(names))
+        segments, behaviors, steps = kernel_segments(motion, X, step, p, labels, stretches, cuts,
+                                                     groups=joint_groups(names), path_span=PATH_SPAN if path else 0)
     else:
         segments, behaviors = segments_from_cuts(n, top.paper_cuts, stretches, top.lone, labels)
     t3 = time.perf_counter()
     if p["cycle_rule"] == "self_similarity":
         report(0.9, "cycles")
-        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
+        known = {}
+        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=known)
+        steps = [replace(st, segments=sg, behaviors=bh) for st in steps
+                 for sg, bh in [with_clip_periods(X, motion.fps, st.segments, st.behaviors, known=known)]]
     kws = key_word_cycles(words, stretches)
     t4 = time.perf_counter()
     report(1.0, "done")
@@ -149,7 +170,7 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
         rho=res.rho, delta=res.delta, gamma=res.gamma, centers=top.centers, labels=labels, runs=runs,
         behavior_string=format_runs(runs), key_words=kws, cuts=[int(s.start) for s in segments[1:]],
         segments=segments, behaviors=behaviors, feature_names=names,
-        timing_s={"features": t1 - t0, "clustering": t2 - t1, "cuts": t3 - t2, "cycles": t4 - t3},
+        timing_s={"features": t1 - t0, "clustering": t2 - t1, "cuts": t3 - t2, "cycles": t4 - t3}, path=steps,
     )
 
 

@@ -10,7 +10,7 @@ place where it differs from ``paper`` is listed in ``DEFAULT_CHANGES`` with its 
 Every constant of ``default`` is in seconds or in units of the data's own scale (``d_c``,
 the largest density), so it carries across frame rates and skeleton units.
 
-``posture`` is ``default`` for posture and locomotion cuts: the whole body alone, 1 s clips.
+``posture`` is ``default`` for posture and locomotion cuts: the whole body alone.
 """
 
 from __future__ import annotations
@@ -99,10 +99,10 @@ PARAMETERS = {
     "n_cuts": (_num(0, 10000, integer=True), "kernel: cut the take exactly this many times (0: as many as the "
                                             "penalty pays for)"),
     "cut_penalty": (_num(0.0, 3600.0, lo_open=True),
-                    "kernel: the price of a cut, in shortest clips (min_segment_seconds, a second at least) of kernel "
-                    "cost: a cut is made where the clips it separates are coded more cheaply apart by this share of "
-                    "a shortest clip's frames being wholly unlike their clip; also the price that keeps two clips "
-                    "apart as different behaviours"),
+                    "kernel: the price of a cut, in seconds of the take's own spread (its kernel cost per sample "
+                    "within 8 s stretches): a cut is made where the clips it separates are coded more cheaply apart "
+                    "than together by more than this many seconds of the take's usual variation; also the price "
+                    "that keeps two clips apart as different behaviours"),
     "body_share": (_num(0.0, 1.0), "kernel: the share of the cut criterion given to the whole body (the root's travel "
                                    "over the floor, height and climb rate); the joints' poses share the rest (0: poses "
                                    "only; 1: the body only)"),
@@ -133,7 +133,7 @@ PRESETS = {
         "lone_letter_seconds": 5.0,
         "min_segment_seconds": 3.0,
         "n_cuts": 0,
-        "cut_penalty": 0.2,
+        "cut_penalty": 1.5,
         "refine_seconds": 0.0,
         "body_share": 0.0,
         "cycle_rule": "windows",
@@ -144,19 +144,18 @@ PRESETS = {
 PRESETS["default"] = dict(
     PRESETS["paper"], rotation="expmap", analysis_fps=15.0, beta=0.0, min_neighbors=20.0, center_rule="delta",
     min_delta=1.0, min_density=0.0, min_cluster_seconds=3.0, analysis="kernel", lone_letter_seconds=3.0,
-    refine_seconds=0.5, body_share=0.5, cycle_rule="self_similarity")
+    min_segment_seconds=1.0, refine_seconds=0.5, body_share=0.5, cycle_rule="self_similarity")
 
 #: Cuts where the whole body's posture or locomotion changes (standing, walking, sitting down,
-#: on a chair, standing up, leaning down), not where a gesture of the arms does: the values
-#: every Human3.6M performer's fold of the take-out chose (``bench/take_out.py``; the bench
-#: prints whether they are still the ones chosen on all four performers): the body alone, the
-#: cuts where the analysis rate puts them, a shortest clip of 1 s (those behaviours last 1-3 s).
-PRESETS["posture"] = dict(PRESETS["default"], body_share=1.0, refine_seconds=0.0, min_segment_seconds=1.0)
+#: on a chair, standing up, leaning down), not where a gesture of the arms does: ``default``
+#: with the body alone. It differs from ``default`` in what it looks at, not in any constant.
+PRESETS["posture"] = dict(PRESETS["default"], body_share=1.0)
 
 #: Where ``default`` differs from ``paper``, and why. What each setting scores is printed by
-#: ``bench/accuracy.py`` (leave-one-take-out over the real takes first); the values of
-#: ``cut_penalty``, ``refine_seconds`` and ``body_share`` are searched on every fold of its
-#: take-out (``bench/take_out.py``); ``min_segment_seconds`` is the user's shortest clip.
+#: ``bench/accuracy.py`` (leave one out over the real takes and the performers first); the values
+#: of ``cut_penalty``, ``refine_seconds`` and ``body_share`` are searched on every fold of its
+#: take-out, on the CMU takes and the Human3.6M performers together (``bench/take_out.py``);
+#: ``min_segment_seconds`` is the shortest behaviour a user would keep, a floor, not a price.
 DEFAULT_CHANGES = {
     "rotation": "expmap: rotation vectors have no +-180 degree wrap, do not depend on the Euler order, and keep "
                 "distances when a bone's rest frame changes (AMC file vs Blender bones give the same cuts)",
@@ -175,7 +174,11 @@ DEFAULT_CHANGES = {
     "analysis": "kernel (change_points.py): one criterion, the kernel cost of the clips plus a price per cut, "
                 "minimised exactly; the paper's rule cuts only where a key word's stretch ends, so a behaviour "
                 "spelled by one long letter is never cut off, and every short word makes a cut",
-    "lone_letter_seconds": "3 s, the shortest clip (only the paper's cut rule reads it)",
+    "lone_letter_seconds": "3 s (only the paper's cut rule reads it)",
+    "min_segment_seconds": "1 s: the shortest behaviour a user would keep (a sit-down, a jump); a floor only: the "
+                           "price of a cut is the take's own (cut_penalty)",
+    "cut_penalty": "1.5 s of the take's own spread: the count follows how much the take varies within its "
+                   "behaviours, not one constant in kernel units (chosen by the take-out, bench/take_out.py)",
     "refine_seconds": "0.5 s: a cut found at 15 fps is placed at the source frame where the clip before it stops "
                       "looking like itself (a transition goes with the behaviour it leads into)",
     "body_share": "0.5: the pose leaves the root out, but a walk travels where a punch stands, and sitting, "

@@ -23,6 +23,8 @@ Fields (all always present)::
                       "cycle_seconds"}, ...]
     behaviors       [{"id", "name", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
     timing_s        {"read"?, "features", "clustering" (with the Behavior String), "cuts" (and behaviours), "cycles"}
+    path            [{"n_cuts", "cost", "cuts": [frame, ...]}, ...]: the best segmentation of every count near
+                    the chosen one (``segment(..., path=True)``; cost in samples of kernel cost), or []
 
 Behaviours are named ``"Behaviour 1"``, ``"Behaviour 2"``, ... (id + 1, in order of first
 appearance); cluster letters appear only in the Behavior String, its runs and the words.
@@ -84,6 +86,8 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
         "behaviors": [{"id": b.id, "name": behavior_name(b.id), "word": b.word, "clips": list(b.clips), "cycle_frames": _r(b.cycle_frames, 2),
                        "cycle_seconds": _r(result.seconds(b.cycle_frames))} for b in result.behaviors],
         "timing_s": {k: round(v, 4) for k, v in {**(timing or {}), **result.timing_s}.items()},
+        "path": [{"n_cuts": st.n_cuts, "cost": _r(st.cost), "cuts": [int(c) + f0 for c in st.cuts]}
+                 for st in getattr(result, "path", [])],
     }
     if extra:
         rep.update(extra)

@@ -91,7 +91,8 @@ def _slow_sines(rng, t, amplitude, periods_s, n_ch):
 
 
 def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8.0, 12.0),
-                        periods_s=None, fps=120.0, blend_s=0.4, noise_deg=0.3, window_s=0.5, drift_deg=0.0):
+                        periods_s=None, fps=120.0, blend_s=0.4, noise_deg=0.3, window_s=0.5, drift_deg=0.0,
+                        durations_s=None):
     """A synthetic capture and its truth.
 
     Parameters
@@ -105,6 +106,8 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
         ``[0, 1, ..., n_behaviors - 1, 0]``.
     clip_seconds : (float, float)
         Clip durations are drawn uniformly in this range.
+    durations_s : list of float, optional
+        The duration of each clip of ``sequence`` instead (nothing drawn for them).
     periods_s : list of float, optional
         Cycle of each behaviour in seconds; default drawn in 1.0..2.5 s.
     fps : float
@@ -133,6 +136,10 @@ def make_synthetic_take(*, seed=0, n_behaviors=3, sequence=None, clip_seconds=(8
     n_ch = 56
     behs = [_behaviour(rng, n_ch) for _ in range(n_beh)]
     lengths = [int(round(rng.uniform(*clip_seconds) * fps)) for _ in sequence]
+    if durations_s is not None:
+        if len(durations_s) != len(sequence):
+            raise ValueError(f"durations_s needs one duration per clip ({len(sequence)}), got {len(durations_s)}")
+        lengths = [int(round(float(d) * fps)) for d in durations_s]
     n = int(sum(lengths))
     t = np.arange(n) / fps
     poses = np.empty((n_beh, n, n_ch))

@@ -7,8 +7,8 @@ import pytest
 
 import bs_segment as bs
 from bs_segment import evaluate
-from bs_segment.change_points import (cuts_for_count, group_clips, kernel_features, penalized_cuts,
-                                      refine_cuts, segment_costs, standardize)
+from bs_segment.change_points import (cost_path, cuts_for_count, group_clips, kernel_features, penalized_cuts,
+                                      refine_cuts, segment_costs, standardize, take_spread)
 from bs_segment.features import travel_features
 from bs_segment.errors import ParameterError
 
@@ -139,18 +139,18 @@ def test_the_pipeline_is_told_the_count_and_the_shortest_clip():
 
 
 def test_told_a_count_the_presets_shortest_clip_gives_way_but_one_you_set_is_kept():
-    motion, truth = bs.make_synthetic_take(seed=4, sequence=[0, 1, 2, 3, 0, 1, 2, 3], clip_seconds=(2.0, 3.0))
-    seconds = motion.n_frames / motion.fps                    # about 20 s: 8 clips of 3 s do not fit
+    motion, truth = bs.make_synthetic_take(seed=4, sequence=[0, 1, 2, 3, 0, 1, 2, 3], clip_seconds=(1.0, 1.5))
+    seconds = motion.n_frames / motion.fps                    # about 10 s: 8 clips of 1 s barely fit
     r = bs.segment(motion, n_cuts=7)
     assert len(r.cuts) == 7
     assert r.params["min_segment_seconds"] == pytest.approx(seconds / 16)   # half an even share
-    assert min(s.length for s in r.segments) < 3.0 * motion.fps
+    assert min(s.length for s in r.segments) < 1.0 * motion.fps
     assert evaluate.precision_recall(list(r.cuts), truth.windows).tp >= 6
     with pytest.raises(ParameterError, match="room for at most"):
         bs.segment(motion, n_cuts=7, min_segment_seconds=3.0)
-    # a take with room keeps the preset's 3 s when half an even share is longer
+    # a take with room keeps the preset's 1 s when half an even share is longer
     long, _ = bs.make_synthetic_take(seed=0)
-    assert bs.segment(long, n_cuts=1).params["min_segment_seconds"] == 3.0
+    assert bs.segment(long, n_cuts=1).params["min_segment_seconds"] == 1.0
 
 
 def test_given_cuts_are_kept_and_clips_grouped():
@@ -235,19 +235,72 @@ def _circle(n, period, phase=0.0):
     return np.column_stack([np.cos(2 * np.pi * t / period), np.sin(2 * np.pi * t / period)])
 
 
-def test_a_price_in_shortest_clips_gives_the_same_cuts_at_half_speed():
-    """The same take played at half speed (every sample twice): every clip costs twice as
-    much and the shortest clip holds twice the samples, so the same price in shortest clips
-    (``clips.kernel_segments``) cuts it in the same places."""
-    rng = np.random.default_rng(2)
-    parts = [_circle(90, 30), _circle(60, 12) + [4.0, 0.0], _circle(80, 20) + [0.0, 4.0]]
-    X = np.vstack(parts) + 0.05 * rng.normal(size=(230, 2))
-    phi, _ = kernel_features(X, n_landmarks=230)
-    slow = np.repeat(phi, 2, axis=0)
-    fast_cuts = penalized_cuts(phi, penalty=0.2 * 20, min_size=20)
-    slow_cuts = penalized_cuts(slow, penalty=0.2 * 40, min_size=40)
-    assert fast_cuts == [90, 150]
-    assert slow_cuts == [2 * c for c in fast_cuts]
+def _half_speed(motion):
+    """The same motion played at half speed: twice the frames at the same rate, each channel
+    interpolated between the source frames."""
+    from dataclasses import replace
+
+    n = motion.values.shape[0]
+    t = np.arange(2 * n) / 2.0
+    values = np.column_stack([np.interp(t, np.arange(n), motion.values[:, c]) for c in range(motion.values.shape[1])])
+    return replace(motion, values=values)
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_the_count_is_the_takes_own_and_the_same_at_half_speed(seed):
+    """Four clips of 4-8 s: the default makes exactly the three true cuts, from the take's own
+    price (no count given), and the same take played at half speed gets the same three cuts
+    at twice the frames (within a tenth of a second) and the same behaviours."""
+    motion, truth = bs.make_synthetic_take(seed=seed, sequence=[0, 1, 2, 0], clip_seconds=(4.0, 8.0))
+    r = bs.segment(motion)
+    assert len(r.cuts) == 3
+    assert evaluate.precision_recall(r.cuts, truth.windows).tp == 3
+    slow = bs.segment(_half_speed(motion))
+    assert len(slow.cuts) == 3
+    assert np.abs(np.array(slow.cuts) / 2.0 - np.array(r.cuts)).max() <= 0.1 * motion.fps
+    assert [s.behavior for s in slow.segments] == [s.behavior for s in r.segments] == [0, 1, 2, 0]
+
+
+def test_a_short_behaviour_between_two_long_ones_is_cut_at_the_default():
+    """1.5 s of another behaviour between two of 10 s: two cuts, both in their windows (a
+    shortest clip of 3 s, the old default, could not hold it)."""
+    motion, truth = bs.make_synthetic_take(seed=1, sequence=[0, 1, 2], durations_s=[10.0, 1.5, 10.0])
+    r = bs.segment(motion)
+    assert evaluate.precision_recall(r.cuts, truth.windows).tp == 2 == len(r.cuts)
+    assert not bs.segment(motion, min_segment_seconds=3.0).cuts or len(bs.segment(motion, min_segment_seconds=3.0).cuts) < 2
+
+
+def test_the_path_holds_the_best_segmentation_of_every_count():
+    """cost_path against the brute force and cuts_for_count: for every count the least summed
+    clip cost, never rising with the count, and the same cuts."""
+    X = _blocks([9, 7, 8])
+    phi, _ = kernel_features(X, n_landmarks=24)
+    costs, paths = cost_path(phi, min_size=3, max_cuts=5)
+    assert len(costs) == len(paths) == 6
+    assert all(b <= a + 1e-9 for a, b in zip(costs, costs[1:]))
+    assert paths[2] == [9, 16]
+    for k, cuts in enumerate(paths):
+        assert len(cuts) == k
+        assert sum(segment_costs(phi, [0, *cuts, 24])) == pytest.approx(costs[k])
+        assert cuts == cuts_for_count(phi, n_cuts=k, min_size=3)
+        best = min(sum(segment_costs(phi, [0, *c, 24])) for c in itertools.combinations(range(3, 22), k)
+                   if all(y - x >= 3 for x, y in zip([0, *c], [*c, 24])))
+        assert costs[k] == pytest.approx(best)
+    # no room for more clips of min_size: the path stops there
+    assert len(cost_path(phi, min_size=8, max_cuts=10)[0]) == 3
+
+
+def test_the_takes_spread_is_its_cost_per_sample_within_stretches():
+    """take_spread: zero for one pose held; for poses that alternate within every stretch, the
+    stretches' cost over the samples; a short last stretch joins the one before."""
+    held = np.ones((40, 3))
+    assert take_spread(held, stretch=8) == pytest.approx(0.0)
+    two = np.tile([[1.0, 0.0], [0.0, 1.0]], (20, 1))          # 40 rows alternating two unit vectors
+    # a stretch of 10 alternating rows: |phi|^2 = 1 each, the mean's norm^2 = 0.5 -> cost 10 - 5
+    assert take_spread(two, stretch=10) == pytest.approx(0.5)
+    tail = np.vstack([np.tile([1.0, 0.0], (34, 1)), np.tile([0.0, 1.0], (6, 1))])
+    # stretches of 17: the last 6 rows join the second stretch, 17 of one pose and 6 of the other
+    assert take_spread(tail, stretch=17) == pytest.approx((23 - (17 ** 2 + 6 ** 2) / 23) / 40)
 
 
 def _body_take(*, drop=0.0, walk=0.0, at=1200, n=2400, fps=120.0):

@@ -89,3 +89,26 @@ def test_evaluate_on_cmu(cmu_dir):
     r = run("evaluate", cmu_dir / "86_09.amc", "--ground-truth", cmu_dir / "ground-truth.txt", "--trial", "86 09")
     assert r.returncode == 0, r.stderr
     assert "precision" in r.stdout and "recall" in r.stdout
+
+
+def test_the_report_holds_the_path_and_n_cuts_takes_its_step(tmp_path):
+    """segment --json: ``path`` holds the best cuts and cost of every count near the chosen one
+    (the chosen count's are the report's cuts); --n-cuts N gives the path's step of N cuts."""
+    import bs_segment as bs
+
+    motion, truth = bs.make_synthetic_take(seed=2, sequence=[0, 1, 2, 0])
+    amc, asf = tmp_path / "take.amc", tmp_path / "take.asf"
+    bs.synthetic.write_acclaim(motion, amc, asf_path=asf)
+    out = tmp_path / "r.json"
+    r = run("segment", amc, "--asf", asf, "--json", out)
+    assert r.returncode == 0, r.stderr
+    assert "count: 3 cuts, chosen by the take; --n-cuts N gives another" in r.stdout
+    rep = json.loads(out.read_text())
+    steps = {st["n_cuts"]: st for st in rep["path"]}
+    assert steps[3]["cuts"] == rep["cuts"] and len(rep["cuts"]) == 3
+    assert sorted(steps) == list(range(0, max(steps) + 1)) and max(steps) >= 13
+    assert all(steps[k + 1]["cost"] <= steps[k]["cost"] + 1e-6 for k in range(max(steps)))
+    told = tmp_path / "told.json"
+    r = run("segment", amc, "--asf", asf, "--json", told, "--n-cuts", 5)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(told.read_text())["cuts"] == steps[5]["cuts"]
