@@ -107,11 +107,10 @@ def _py(v):
     return v
 
 
-def build_summary(source, motion, result):
-    """Plain dict of what the panel shows and the operators need (source frame numbers)."""
-    f0 = motion.frame_start
-    fps = float(result.fps)
-    behaviors = sorted(result.behaviors, key=lambda b: b.id)
+def _clips_of(segments_in, behaviors_in, f0, fps):
+    """``(segments, behaviors)`` of the summary from the core's segments and behaviours: source
+    frame numbers, behaviours numbered by id order and named by default."""
+    behaviors = sorted(behaviors_in, key=lambda b: b.id)
     numbers = {b.id: i + 1 for i, b in enumerate(behaviors)}
     segs = [{
         "start": int(s.start) + f0,
@@ -119,7 +118,7 @@ def build_summary(source, motion, result):
         "behavior": numbers.get(s.behavior),
         "word": s.word,
         "cycle_frames": _py(s.cycle_frames),
-    } for s in result.segments]
+    } for s in segments_in]
     beh = []
     for b in behaviors:
         clips = [s for s in segs if s["behavior"] == numbers[b.id]]
@@ -134,6 +133,16 @@ def build_summary(source, motion, result):
             "cycle_frames": _py(b.cycle_frames),
             "cycle_seconds": (float(b.cycle_frames) / fps) if b.cycle_frames else None,
         })
+    return segs, beh
+
+
+def build_summary(source, motion, result):
+    """Plain dict of what the panel shows and the operators need (source frame numbers).
+    ``path`` (when the core kept one): the best segmentation of each count near the chosen
+    one, for Fewer / More Cuts (``count.py``)."""
+    f0 = motion.frame_start
+    fps = float(result.fps)
+    segs, beh = _clips_of(result.segments, result.behaviors, f0, fps)
     summary = {
         "version": 2,
         "object": source.obj.name,
@@ -157,6 +166,12 @@ def build_summary(source, motion, result):
         "segments": segs,
         "behaviors": beh,
     }
+    steps = getattr(result, "path", None) or []
+    if steps:
+        summary["path"] = [dict(zip(("segments", "behaviors"), _clips_of(st.segments, st.behaviors, f0, fps)),
+                                n_cuts=int(st.n_cuts), cost=float(st.cost), cuts=[int(c) + f0 for c in st.cuts])
+                           for st in steps]
+        summary["path_chosen"] = len(summary["cuts"])
     _name_segments(summary)
     return remember_names(summary)
 

@@ -71,7 +71,8 @@ def prepare(obj, scene, params, *, write=True, require_editable=True):
 def run_core(prepared, *, progress=None):
     """The core on the prepared motion: ``(result, report)``. Touches no Blender data."""
     try:
-        result = bs.segment(prepared.motion, progress=progress, **prepared.params)
+        result = bs.segment(prepared.motion, progress=progress, path="cuts" not in prepared.params,
+                            **prepared.params)
         report = bs.to_report(result, prepared.motion)
     except BSSegmentError as exc:
         raise SegmentFailed(_one_line(exc)) from exc

@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from ..operators import clips as clip_ops, edit, output, stored
+from ..operators import clips as clip_ops, count as count_ops, edit, output, stored
 from ..operators.job import running
 
 
@@ -173,6 +173,17 @@ class _BehaviorPanel:
         col = layout.column(align=True)
         col.label(text=f"{n_beh} behaviour{'s' if n_beh != 1 else ''}, {n_cuts} cut{'s' if n_cuts != 1 else ''}")
         col.label(text=f"Frames {summary['frame_start']}-{summary['frame_end']} at {fps:g} fps")
+        counts = count_ops.path_counts(summary)
+        if counts:
+            row = layout.row(align=True)
+            chosen = summary.get("path_chosen")
+            row.label(text=f"Cuts: {n_cuts}" + (" (the take's)" if n_cuts == chosen else f" (the take's: {chosen})"))
+            fewer = row.row(align=True)
+            fewer.enabled = n_cuts - 1 in counts
+            fewer.operator("bsseg.step_cuts", text="", icon='REMOVE').step = -1
+            more = row.row(align=True)
+            more.enabled = n_cuts + 1 in counts
+            more.operator("bsseg.step_cuts", text="", icon='ADD').step = 1
         clips = getattr(obj, "bs_segment_clips", None)
         if clips is not None and len(clips):
             wide = _region_width(context) >= WIDE_LIST

@@ -64,10 +64,10 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     min_segment_seconds: FloatProperty(
         name="Shortest Clip",
-        description="No clip is shorter than this; raise it when a behaviour is cut into pieces, "
-                    "lower it to keep brief behaviours. Left at the preset's value with a Number of Cuts, "
-                    "it gives way to half an even share of the action",
-        default=float(_DEFAULTS.get("min_segment_seconds") or 3.0), min=0.0, soft_max=20.0, unit='TIME_ABSOLUTE',
+        description="No clip is shorter than this: the shortest behaviour you would keep. It does not change "
+                    "how many cuts are made elsewhere (use Fewer / More Cuts after Segment for that). Left at "
+                    "the preset's value with a Number of Cuts, it gives way to half an even share of the action",
+        default=float(_DEFAULTS.get("min_segment_seconds") or 1.0), min=0.0, soft_max=20.0, unit='TIME_ABSOLUTE',
     )
     use_custom: BoolProperty(
         name="Use Expert Values",
@@ -83,10 +83,10 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     cut_penalty: FloatProperty(
         name="Cut Threshold",
-        description="How much a cut must make the clips easier to tell apart before it is made, as a share of "
-                    "the shortest clip's frames being wholly unlike their clip (Default preset); higher = fewer, "
-                    "longer clips. Two clips that are told apart by less are one behaviour",
-        default=float(_DEFAULTS.get("cut_penalty") or 0.2), min=0.001, soft_max=2.0, precision=2,
+        description="How much a cut must make the clips easier to tell apart before it is made, in seconds of "
+                    "the action's own variation within its behaviours (Default and Posture presets); higher = "
+                    "fewer, longer clips. Two clips that are told apart by less are one behaviour",
+        default=float(_DEFAULTS.get("cut_penalty") or 1.5), min=0.001, soft_max=10.0, precision=2,
     )
     neighbor_share: FloatProperty(
         name="Close Pose Pairs",
