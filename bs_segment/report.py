@@ -6,6 +6,7 @@ Frame numbers in the report are **source frame numbers** (sample index +
 Fields (all always present)::
 
     schema          "bs_segment.report/1"
+    version         the bs_segment release that wrote it (``bs_segment.__version__``)
     source          file name or null
     fps             source frame rate
     n_frames        source frames
@@ -38,7 +39,7 @@ from __future__ import annotations
 
 import json
 
-from . import output_files
+from . import __version__, output_files
 
 __all__ = ["SCHEMA", "behavior_name", "to_report", "write_json_atomic", "write_text_atomic"]
 
@@ -63,6 +64,7 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in result.params.items()}
     rep = {
         "schema": SCHEMA,
+        "version": __version__,
         "source": src,
         "fps": fps,
         "n_frames": result.n_frames,

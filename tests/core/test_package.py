@@ -14,7 +14,7 @@ def test_pip_install_gives_the_core_and_the_command(tmp_path):
     # Built from a copy: pip builds in the source tree and would leave build/ and egg-info there.
     src = tmp_path / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / name, src / name)
     shutil.copytree(ROOT / "bs_segment", src / "bs_segment", ignore=shutil.ignore_patterns("__pycache__"))
     venv = tmp_path / "venv"
