@@ -4,7 +4,7 @@ import signal
 import sys
 
 
-def main():
+def main(prog="bs-segment"):
     """The command line (:func:`bs_segment.cli.main`); a Ctrl-C while its modules load is the same
     ``error: interrupted`` and status 130 as one during the work (numpy turns a Ctrl-C inside its
     C import into an ImportError: the handler here remembers it)."""
@@ -30,8 +30,8 @@ def main():
     if interrupted:
         sys.stderr.write("error: interrupted\n")
         return 130
-    return cli_main()
+    return cli_main(prog=prog)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(prog="python -m bs_segment"))

@@ -317,8 +317,8 @@ def cmd_similar(args):
     return 0
 
 
-def build_parser():
-    p = _Parser(prog="python -m bs_segment", description="Segment motion capture into behaviours (Behavior String).")
+def build_parser(prog="bs-segment"):
+    p = _Parser(prog=prog, description="Segment motion capture into behaviours (Behavior String).")
     p.add_argument("--version", action="version", version=f"bs_segment {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=_Parser)
     s = sub.add_parser("segment", help="segment a motion file")
@@ -376,8 +376,10 @@ def build_parser():
     return p
 
 
-def main(argv=None):
-    parser = build_parser()
+def main(argv=None, prog="bs-segment"):
+    """The command line; ``prog`` is the name the usage line and ``--help`` show (``bs-segment`` for
+    the console script, ``python -m bs_segment`` when run as a module)."""
+    parser = build_parser(prog)
     try:
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):

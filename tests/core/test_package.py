@@ -29,6 +29,14 @@ def test_pip_install_gives_the_core_and_the_command(tmp_path):
     assert r.returncode == 0 and r.stdout.strip() == f"bs_segment {bs_segment.__version__}", r.stderr
     r = subprocess.run([str(cmd), "library", "--help"], capture_output=True, text=True, cwd=elsewhere)
     assert r.returncode == 0 and "--dask" in r.stdout
+    # the command names itself as it was called: the console script, or the module
+    assert r.stdout.startswith("usage: bs-segment library "), r.stdout[:200]
+    r = subprocess.run([str(cmd), "--help"], capture_output=True, text=True, cwd=elsewhere)
+    assert r.returncode == 0 and r.stdout.startswith("usage: bs-segment "), r.stdout[:200]
+    r = subprocess.run([str(py), "-m", "bs_segment", "--help"], capture_output=True, text=True, cwd=elsewhere)
+    assert r.returncode == 0 and r.stdout.startswith("usage: python -m bs_segment "), r.stdout[:200]
+    r = subprocess.run([str(cmd), "segment"], capture_output=True, text=True, cwd=elsewhere)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and r.stderr.startswith("error: "), r.stderr
     r = subprocess.run([str(cmd), "library", str(elsewhere), "--out", str(tmp_path / "out")],
                        capture_output=True, text=True, cwd=elsewhere)
     assert r.returncode == 2 and r.stderr.startswith("error: no takes")
