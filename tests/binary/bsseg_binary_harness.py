@@ -9,6 +9,7 @@ No binary: the tests skip with the reason, unless CI=true, where they fail.
 """
 from __future__ import annotations
 
+import glob
 import json
 import os
 import shutil
@@ -165,6 +166,19 @@ class RealBlender:
             args.append(self.inner(blend))
         args += ["--python-exit-code", "17", "--python", self.inner(script), "--", *script_args]
         return self.run(args, profile=profile)
+
+
+def binary_builder(blender: RealBlender) -> str | None:
+    """blender_ext.py of the real binary itself (a stdlib-only script: build, validate,
+    server-generate), as a host path."""
+    tail = "scripts/addons_core/bl_pkg/cli/blender_ext.py"
+    if blender.mode == "chroot":
+        patterns = [f"{blender.root}/usr/share/blender/{tail}", f"{blender.root}/usr/share/blender/*/{tail}"]
+    else:   # a distribution package, or an official build (<dir>/blender + <dir>/<version>/scripts)
+        exe = os.path.realpath(shutil.which("blender") or "/usr/bin/blender")
+        patterns = [f"/usr/share/blender/{tail}", f"/usr/share/blender/*/{tail}", f"{os.path.dirname(exe)}/*/{tail}"]
+    hits = sorted(h for p in patterns for h in glob.glob(p))
+    return hits[-1] if hits else None
 
 
 def resolve_blender() -> RealBlender | str:

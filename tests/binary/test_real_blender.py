@@ -11,7 +11,6 @@
 """
 from __future__ import annotations
 
-import glob
 import hashlib
 import json
 import os
@@ -22,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from bsseg_binary_harness import EXT_ID, EXT_MODULE, HERE, REPO
+from bsseg_binary_harness import EXT_ID, EXT_MODULE, HERE, REPO, binary_builder
 
 SCRIPTS = HERE / "blender_scripts"
 SHARED_CMU = Path(os.environ.get("BSSEG_CMU86_DIR", REPO.parent / "shared" / "data" / "cmu86"))
@@ -45,18 +44,6 @@ def _python_with_bpy() -> list[str]:
     return out
 
 
-def _binary_builder(blender) -> str | None:
-    """blender_ext.py of the real binary itself (a stdlib-only script)."""
-    tail = "scripts/addons_core/bl_pkg/cli/blender_ext.py"
-    if blender.mode == "chroot":
-        patterns = [f"{blender.root}/usr/share/blender/{tail}", f"{blender.root}/usr/share/blender/*/{tail}"]
-    else:   # a distribution package, or an official build (<dir>/blender + <dir>/<version>/scripts)
-        exe = os.path.realpath(shutil.which("blender") or "/usr/bin/blender")
-        patterns = [f"/usr/share/blender/{tail}", f"/usr/share/blender/*/{tail}", f"{os.path.dirname(exe)}/*/{tail}"]
-    hits = sorted(h for p in patterns for h in glob.glob(p))
-    return hits[-1] if hits else None
-
-
 @pytest.fixture(scope="session")
 def extension_zip(blender, tmp_path_factory) -> Path:
     """The installable zip: $BSSEG_EXTENSION_ZIP, or built now by scripts/build_extension.py."""
@@ -72,7 +59,7 @@ def extension_zip(blender, tmp_path_factory) -> Path:
     if pythons:
         cmd = [pythons[0], str(script), "--output-dir", str(out_dir)]
     else:   # no pip bpy around: use the builder that ships with the binary under test
-        builder = _binary_builder(blender)
+        builder = binary_builder(blender)
         assert builder, "no python with bpy and no blender_ext.py in the binary: cannot build the zip"
         cmd = [sys.executable, str(script), "--output-dir", str(out_dir), "--builder", builder]
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=REPO, check=False)
