@@ -9,7 +9,8 @@
    (`extension install --sync --enable`) and runs Segment on a generated take.
 3. The next version, built by the binary, replaces it in the repository; Blender sees it
    outdated (`extension list --sync`), upgrades (`extension update --sync`), and Segment's
-   report names the new version.
+   report names the new version. The same folder, as a shared folder (a file:// URL), installs
+   into another fresh profile.
 """
 from __future__ import annotations
 
@@ -60,7 +61,9 @@ def release(blender, request) -> Release:
     """scripts/dist.py into a folder the binary sees, then scripts/make_repo.py beside it."""
     if not DIST_PYTHON.is_file():
         msg = f"{DIST_PYTHON} is missing: `make .venv-dist/.done` installs PyPI's build there"
-        pytest.fail(msg, pytrace=False) if in_ci() else pytest.skip(msg)
+        if in_ci():
+            pytest.fail(msg, pytrace=False)
+        pytest.skip(msg)
     builder = binary_builder(blender)
     assert builder, "no blender_ext.py in the binary"
     r = Release()
@@ -260,3 +263,13 @@ def test_studio_repository_install_segment_and_upgrade(blender, release):
         server.stop()
     assert not server.thread.is_alive()
     shutil.rmtree(studio.folder, ignore_errors=True)
+
+    # The same folder as a shared folder: a file:// URL, no web server (Blender 4.3 still asks for
+    # --online-mode to sync it).
+    shared = Studio(blender, blender.new_workdir("shared-folder"))
+    shared.run("--command", "extension", "repo-remove", "blender_org")
+    shared.run("--command", "extension", "repo-add", "--name", "Studio",
+               "--url", f"file://{blender.inner(release.repo)}/index.json", REPO_ID)
+    shared.run("--command", "extension", "install", "--sync", "--enable", f"{REPO_ID}.{EXT_ID}", online=True)
+    assert f'\nversion = "{v2}"\n' in shared.installed_manifest
+    shutil.rmtree(shared.folder, ignore_errors=True)
