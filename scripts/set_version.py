@@ -8,7 +8,7 @@
 ``bs_segment.__version__`` is the version: pyproject.toml reads it (``dynamic = ["version"]``), the
 command's ``--version`` and every JSON report print it. Blender reads the extension's version
 from ``blender_manifest.toml`` only, as a literal, so the manifest holds a copy that this script
-writes and ``make dist`` and tests/core/test_release.py check.
+writes and ``make dist`` and tests/core/test_version.py check.
 """
 
 import argparse
