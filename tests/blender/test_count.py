@@ -5,18 +5,7 @@ import json
 import pytest
 
 import scene_utils as su
-from test_edit import _check_output_agrees, _summary
-
-
-@pytest.fixture
-def segmented(fresh):
-    bpy = fresh
-    motion, _truth = su.take(seed=1)
-    obj, action = su.build_rig(bpy, motion)
-    bpy.context.scene.timeline_markers.new("user before", frame=60)      # the user's: never a cut
-    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
-    bpy.ops.ed.undo_push(message="Segment Behaviours")
-    return bpy, obj, action
+from test_edit import _check_output_agrees, _summary, segmented, truth_take  # noqa: F401 (fixtures)
 
 
 def test_segment_keeps_the_path_of_counts_around_its_choice(segmented):
