@@ -854,7 +854,7 @@ def run_take_out(real, performers, runs_by_trial, method_keys):
                                     log=lambda m: print(m, file=sys.stderr, flush=True))
     text = []
     if performers:
-        text.append(take_out.render_performers(result, take_out.SHORT_FLOOR_SECONDS))
+        text.append(take_out.render_performers(result))
     if real:
         fixed = {}
         for key in ("floor", "kcpd-true", "pca", "ppca", "paper", "posture"):
@@ -862,8 +862,8 @@ def run_take_out(real, performers, runs_by_trial, method_keys):
                 fixed[METHODS[key].title] = {t.name: (runs_by_trial[t.name][key]["tp"],
                                                       runs_by_trial[t.name][key]["n_reported"],
                                                       runs_by_trial[t.name][key]["n_true"]) for t in real}
-        result["margin"] = take_out.price_margin(real, shipped_scores=result["in_sample_default"])
-        text.append(take_out.render(result, fixed) + "\n" + take_out.render_margin(result["margin"]))
+        text.append(take_out.render(result, fixed))
+    text.append(take_out.render_margin(result["margin"]))
     result["text"] = "\n\n".join(text)
     result.pop("scores", None)
     return result
