@@ -15,6 +15,7 @@ child process times, in turn and ``--read-repeat`` times, on the same AMC file:
 
 and keeps the best of each (and the CPU seconds of that run). The edit rows (``--edit-take``,
 pip ``bpy``) import the take once, then ``--read-repeat`` times run Segment Behaviours,
+More Cuts and Fewer Cuts (one step along the stored path and back: Segment's cuts again),
 Update from Markers (the cuts unchanged), Merge Behaviours (behaviour 2 into 1) and Split
 Behaviour (the first clip of a behaviour with two or more), each timed.
 
@@ -37,7 +38,7 @@ FIRST_FRAME = re.compile(rb"(?m)^[ \t]*[0-9]+[ \t\r]*$")
 #: the reference's bone names: every word that starts with a letter
 NAMES = re.compile(rb"[A-Za-z_][A-Za-z0-9_]*")
 ROWS = ("reference", "numpy only", "read_motion", "import")
-EDITS = ("Segment", "Update from Markers", "Merge", "Split")
+EDITS = ("Segment", "More Cuts", "Fewer Cuts", "Update from Markers", "Merge", "Split")
 
 
 def reference_parse(path):
@@ -88,15 +89,14 @@ def _register_extension(repo):
     import bpy
     if hasattr(bpy.types, "BSSEG_OT_import_acclaim"):
         return
+    import atexit
     pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
     (pkg / "behavior_string").symlink_to(repo)
     sys.path.insert(0, str(pkg))
-    try:
-        import behavior_string
-        behavior_string.register()
-    finally:
-        sys.path.remove(str(pkg))
-        shutil.rmtree(pkg, ignore_errors=True)  # the symlink only: the modules are loaded
+    # the link stays until the process ends: the core imports its stages lazily, on first use
+    atexit.register(shutil.rmtree, pkg, ignore_errors=True)
+    import behavior_string
+    behavior_string.register()
 
 
 def run_child(spec, repo):
@@ -172,6 +172,10 @@ def _edit_rows(bpy, repeat):
     for _ in range(repeat):
         run("Segment", ops.segment_action)
         cuts = summary()["cuts"]
+        run("More Cuts", ops.step_cuts, step=1)         # along the path Segment kept: no new analysis
+        run("Fewer Cuts", ops.step_cuts, step=-1)
+        if summary()["cuts"] != cuts:
+            raise RuntimeError("More then Fewer Cuts did not come back to Segment's cuts")
         run("Update from Markers", ops.update_from_markers)
         if summary()["cuts"] != cuts:
             raise RuntimeError("Update from Markers changed the cuts of unchanged markers")
