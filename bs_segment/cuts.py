@@ -58,6 +58,8 @@ class Segment:
     behavior: int
     word: str | None
     cycle_frames: float | None
+    kind: str | None = None  # what the body does (``kinds.KINDS``), or None
+    measures: dict | None = None  # what the kind was read from (``kinds.with_kinds``)
 
     @property
     def length(self) -> int:
@@ -72,6 +74,8 @@ class Behavior:
     word: str | None
     clips: tuple
     cycle_frames: float | None
+    kind: str | None = None  # what the body does (``kinds.KINDS``), or None
+    measures: dict | None = None  # what the kind was read from (``kinds.with_kinds``)
 
 
 def find_stretches(runs, word):

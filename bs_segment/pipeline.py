@@ -31,6 +31,7 @@ from .density_peaks import DensityPeaks
 from .errors import MotionError, ParameterError
 from .features import analysis_step, pose_features, speed
 from .key_words import key_words
+from .kinds import with_kinds
 from .motion import Motion
 from .presets import resolve_params
 from .periods import with_clip_periods
@@ -141,6 +142,7 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     if p["cycle_rule"] == "self_similarity":
         report(0.9, "cycles")
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors)
+    segments, behaviors = with_kinds(motion, segments, behaviors)  # what the body does (kinds/)
     kws = key_word_cycles(words, stretches)
     t4 = time.perf_counter()
     report(1.0, "done")

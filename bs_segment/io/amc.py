@@ -103,7 +103,8 @@ def read_amc(path, *, asf=None, fps: float = CMU_FPS) -> Motion:
     return Motion(values=values, channels=channels, joints=joints, fps=fps,
                   frame_start=first_frame, source=os.path.basename(path),
                   meta={"format": "amc", "skeleton": skel.source if skel is not None else None,
-                        "up": Y_UP, "rest_height": rest_height(skel.rest_points(), Y_UP) if skel is not None else None})
+                        "up": Y_UP, "rest_height": rest_height(skel.rest_points(), Y_UP) if skel is not None else None,
+                        "asf": skel, "metres_per_unit": skel.length_to_m if skel is not None else None})
 
 
 def _header_radians(line, radians):
