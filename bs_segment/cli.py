@@ -195,6 +195,8 @@ def cmd_segment(args):
 
 
 def _print_summary(rep):
+    from .kinds import measures_text
+
     print(f"{rep['source']}: {rep['n_frames']} frames at {rep['fps']:g} fps (analysed at {rep['analysis_fps']:g}), "
           f"preset {rep['preset']}")
     print(f"clusters: {rep['clusters']['count']}")
@@ -208,7 +210,8 @@ def _print_summary(rep):
         cyc = f", cycle {b['cycle_frames']:.1f} frames ({b['cycle_seconds']:.2f} s)" if b["cycle_frames"] else ""
         n = len(b["clips"])
         words = ", ".join(dict.fromkeys(rep["segments"][i]["word"] or "-" for i in b["clips"]))
-        print(f"{b['name']}: {n} clip{'s' if n != 1 else ''}, spelled {words}{cyc}")
+        said = measures_text(b.get("measures"))
+        print(f"{b['name']}: {n} clip{'s' if n != 1 else ''}, spelled {words}{cyc}" + (f"; {said}" if said else ""))
     for s in rep["segments"]:
         cyc = f", cycle {s['cycle_frames']:.1f} frames" if s["cycle_frames"] else ""
         print(f"  {s['start']:>6}-{s['end']:<6} {s['behavior_name']}{cyc}")

@@ -20,12 +20,18 @@ Fields (all always present)::
     key_words       [{"word": "AC", "count": 7, "cycle_frames": 186.0, "cycle_seconds": 1.55}, ...]
     cuts            [frame, ...]  first frame of every segment but the first
     segments        [{"start", "end" (inclusive), "behavior", "behavior_name", "word", "cycle_frames",
-                      "cycle_seconds"}, ...]
-    behaviors       [{"id", "name", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds"}, ...]
+                      "cycle_seconds", "kind", "measures"}, ...]
+    behaviors       [{"id", "name", "word", "clips": [segment index, ...], "cycle_frames", "cycle_seconds",
+                      "kind", "measures"}, ...]
     timing_s        {"read"?, "features", "clustering" (with the Behavior String), "cuts" (and behaviours), "cycles"}
 
-Behaviours are named ``"Behaviour 1"``, ``"Behaviour 2"``, ... (id + 1, in order of first
-appearance); cluster letters appear only in the Behavior String, its runs and the words.
+Behaviours are named by their kind, what the body does (``bs_segment.kinds``: ``"Walk"``,
+``"Walk 2"`` for a second walking behaviour, ``"Sit Down"``), or, without one, ``"Behaviour 1"``,
+``"Behaviour 2"``, ... (id + 1, in order of first appearance); cluster letters appear only in the
+Behavior String, its runs and the words. ``kind`` is one of ``kinds.KINDS`` or null (a segment's:
+its own clip's); ``measures`` what it was read from (``speed`` in ``speed_unit``, ``froude``,
+``turn_rate_deg_s``, ``pelvis_height`` against standing, ``lean_deg``, ``flight_share``,
+``cycle_s``, ``limbs`` that move most), null without an up, a rest height or a root translation.
 A key word's ``cycle_frames`` is always the paper's: the mean length of its matched
 windows. A segment's or behaviour's ``cycle_frames`` follows ``params.cycle_rule``: the
 same windows (``"windows"``, the paper) or the lag at which the clip's poses come back
@@ -40,7 +46,7 @@ import json
 
 from . import output_files
 
-__all__ = ["SCHEMA", "behavior_name", "to_report", "write_json_atomic", "write_text_atomic"]
+__all__ = ["SCHEMA", "behavior_name", "behavior_names", "to_report", "write_json_atomic", "write_text_atomic"]
 
 SCHEMA = "bs_segment.report/1"
 
@@ -48,6 +54,13 @@ SCHEMA = "bs_segment.report/1"
 def behavior_name(behavior_id):
     """The name everything shows for a behaviour: ``"Behaviour 1"`` for id 0."""
     return f"Behaviour {int(behavior_id) + 1}"
+
+
+def behavior_names(behaviors):
+    """The names of ``behaviors`` (in id order): by kind (``"Walk"``, ``"Walk 2"``), else ``"Behaviour N"``."""
+    from .kinds import behavior_titles
+
+    return behavior_titles([getattr(b, "kind", None) for b in behaviors])
 
 
 def _r(x, nd=4):
@@ -61,6 +74,7 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
     fps = result.fps
     step = result.step
     params = {k: (list(v) if isinstance(v, tuple) else v) for k, v in result.params.items()}
+    names = behavior_names(result.behaviors)
     rep = {
         "schema": SCHEMA,
         "source": src,
@@ -78,11 +92,13 @@ def to_report(result, motion=None, *, frame_start=None, source=None, timing=None
                        "cycle_seconds": _r(result.seconds(k.cycle_frames))} for k in result.key_words],
         "cuts": [int(c) + f0 for c in result.cuts],
         "segments": [{"start": s.start + f0, "end": s.end + f0, "behavior": s.behavior,
-                      "behavior_name": behavior_name(s.behavior), "word": s.word,
-                      "cycle_frames": _r(s.cycle_frames, 2), "cycle_seconds": _r(result.seconds(s.cycle_frames))}
+                      "behavior_name": names[s.behavior], "word": s.word,
+                      "cycle_frames": _r(s.cycle_frames, 2), "cycle_seconds": _r(result.seconds(s.cycle_frames)),
+                      "kind": getattr(s, "kind", None), "measures": getattr(s, "measures", None)}
                      for s in result.segments],
-        "behaviors": [{"id": b.id, "name": behavior_name(b.id), "word": b.word, "clips": list(b.clips), "cycle_frames": _r(b.cycle_frames, 2),
-                       "cycle_seconds": _r(result.seconds(b.cycle_frames))} for b in result.behaviors],
+        "behaviors": [{"id": b.id, "name": names[b.id], "word": b.word, "clips": list(b.clips), "cycle_frames": _r(b.cycle_frames, 2),
+                       "cycle_seconds": _r(result.seconds(b.cycle_frames)), "kind": getattr(b, "kind", None),
+                       "measures": getattr(b, "measures", None)} for b in result.behaviors],
         "timing_s": {k: round(v, 4) for k, v in {**(timing or {}), **result.timing_s}.items()},
     }
     if extra:

@@ -14,7 +14,7 @@ from html import escape
 
 import numpy as np
 
-from .report import behavior_name
+from .report import behavior_names
 
 __all__ = ["render_svg", "PALETTE"]
 
@@ -63,7 +63,8 @@ def render_svg(result, *, title="", frame_start=0, truth=None, score=None):
     ``truth``: optional ``(labels_per_frame, windows)`` with windows in sample indices;
     ``score``: optional dict with ``tp``, ``reported``, ``true``, ``precision``, ``recall``.
     """
-    beh_legend = [(_color(b.id), f"{behavior_name(b.id)}: {len(b.clips)} clip{'s' if len(b.clips) != 1 else ''}"
+    names = behavior_names(sorted(result.behaviors, key=lambda b: b.id))
+    beh_legend = [(_color(b.id), f"{names[b.id]}: {len(b.clips)} clip{'s' if len(b.clips) != 1 else ''}"
                    + (f", cycle {result.seconds(b.cycle_frames):.2f} s" if b.cycle_frames else ""))
                   for b in sorted(result.behaviors, key=lambda b: b.id)]
     truth_names = list(dict.fromkeys(truth[0])) if truth is not None else []
@@ -116,12 +117,12 @@ def render_svg(result, *, title="", frame_start=0, truth=None, score=None):
               bx, y, bw, n, bh, "Behavior String (letters over time)")
     y += 50
     g += _bar([(s.start, s.length, _color(s.behavior),
-                f"{behavior_name(s.behavior)}: frames {s.start + frame_start}-{s.end + frame_start}, spelled {s.word}")
+                f"{names[s.behavior]}: frames {s.start + frame_start}-{s.end + frame_start}, spelled {s.word}")
                for s in result.segments], bx, y, bw, n, bh, "behaviours (one colour each, black = cut)")
     for s_ in result.segments:
         if bw * s_.length / n > 60:
             g.append(f'<text x="{bx + bw * s_.start / n + 3:.2f}" y="{y + 15}" font-size="10" fill="white">'
-                     f'{escape(behavior_name(s_.behavior))}</text>')
+                     f'{escape(names[s_.behavior])}</text>')
     for c in result.cuts:
         x = bx + bw * c / n
         g.append(f'<line x1="{x:.2f}" x2="{x:.2f}" y1="{y - 2}" y2="{y + bh + 2}" stroke="black" stroke-width="2"/>')

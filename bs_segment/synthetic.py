@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .io.asf import bone_ends
+from .io.asf import Bone, Skeleton, bone_ends
 from .motion import Y_UP, Joint, Motion, rest_height
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
-           "cmu_like_motion", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library"]
+           "cmu_like_motion", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library",
+           "synthetic_skeleton", "make_move_take", "MOVES", "UNIT_M"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
 CMU_DOFS = (
@@ -68,7 +69,8 @@ def cmu_like_motion(values, fps, frame_start=1, source=None):
         col += len(dofs)
     return Motion(values=values, channels=channels, joints=joints, fps=fps, frame_start=frame_start,
                   source=source, meta={"format": "synthetic", "up": Y_UP,
-                                                   "rest_height": rest_height(bone_ends(_ACCLAIM_BONES), Y_UP)})
+                                                   "rest_height": rest_height(bone_ends(_ACCLAIM_BONES), Y_UP),
+                                                   "metres_per_unit": UNIT_M})
 
 
 #: The generated root's height over the floor (``root.ty``).
@@ -403,3 +405,150 @@ def write_synthetic_library(folder, *, n_takes=6, seconds=30.0, seed=0, fps=120.
         path = os.path.join(folder, f"{subject}_{k + 1:02d}.amc")
         out.append((write_acclaim(motion, path), truth))
     return out
+
+
+#: Metres per length unit of the generated skeleton (``:units length 0.45``: 1/0.45 inch).
+UNIT_M = 0.0254 / 0.45
+
+
+def synthetic_skeleton():
+    """The generated takes' skeleton (:func:`acclaim_skeleton_text`) as an ASF :class:`~.io.asf.Skeleton`."""
+    dofs = dict(CMU_DOFS)
+    bones = {"root": Bone("root", dofs=("tx", "ty", "tz", "rx", "ry", "rz"))}
+    for i, (name, (parent, direction, length)) in enumerate(_ACCLAIM_BONES.items(), start=1):
+        d = np.asarray(direction, dtype=np.float64)
+        bones[name] = Bone(name, id=i, direction=d / np.linalg.norm(d), length=length,
+                           dofs=tuple("r" + a for a in dofs[name]), parent=parent)
+    for name, bone in bones.items():
+        if bone.parent is not None:
+            bones[bone.parent].children.append(name)
+    return Skeleton(name="bs_segment_synthetic", units={"mass": 1.0, "length": 0.45}, angle_unit="deg",
+                    root_order=("TX", "TY", "TZ", "RX", "RY", "RZ"), root_axis_order="XYZ",
+                    root_position=np.zeros(3), root_orientation=np.zeros(3), bones=bones)
+
+
+#: What :func:`make_move_take` can generate.
+MOVES = ("stand", "walk", "run", "jump", "sit_down", "sit", "arms", "glide")
+
+
+def _column(bone, axis):
+    """Column of ``bone``'s rotation about ``axis`` in :func:`cmu_like_motion` values."""
+    col = 6
+    for name, dofs in CMU_DOFS[1:]:
+        if name == bone:
+            return col + dofs.index(axis)
+        col += len(dofs)
+    raise KeyError(bone)
+
+
+def _with_skeleton(motion):
+    """``motion`` with the generated skeleton in its meta (``meta["asf"]``, as the AMC reader keeps
+    it): its feet, hands and head can be found."""
+    motion.meta["asf"] = synthetic_skeleton()
+    return motion
+
+
+def _flat_feet(joints):
+    """``joints`` with each ankle turned against its hip and knee: the soles stay level."""
+    out = joints.copy()
+    for side in "lr":
+        out[:, _column(side + "foot", "x") - 6] = -(out[:, _column(side + "femur", "x") - 6]
+                                                    + out[:, _column(side + "tibia", "x") - 6])
+    return out
+
+
+def _gait(t, speed_m_s, cycle_s, knee_deg, duty):
+    """Joint angles of a gait (``cycle_s`` per stride, a stance of ``duty`` of it), its flight,
+    and which foot is down (0 left, 1 right) in each frame."""
+    v = np.zeros((t.size, 56))
+    leg_m = (7.96 + 7.98) * 0.94 * UNIT_M
+    w = 2 * np.pi / cycle_s
+    amp = np.degrees(speed_m_s / (leg_m * w))  # the stance foot stays put: leg * hip rate = speed
+    phase = {"l": w * t, "r": w * t + np.pi}
+    for side, ph in phase.items():
+        v[:, _column(side + "femur", "x") - 6] = amp * np.sin(ph)  # rx < 0 swings the leg forward
+        v[:, _column(side + "tibia", "x") - 6] = knee_deg * (1 - np.cos(ph)) / 2
+        v[:, _column(side + "humerus", "x") - 6] = -amp * np.sin(ph)  # the arms swing against the legs
+    wrapped = {k: np.angle(np.exp(1j * p)) for k, p in phase.items()}
+    flight = np.all([np.abs(p) > np.pi * duty for p in wrapped.values()], axis=0)
+    down = (np.cos(phase["r"]) > 0).astype(int)  # 0: the left foot is down (its hip opening), 1: the right
+    return v, flight, down
+
+
+def make_move_take(move, *, seconds=6.0, fps=120.0, seed=0, noise_deg=0.3):
+    """A take of one known motion (:data:`MOVES`) on the generated skeleton, Y up, feet on the floor.
+
+    ``walk``: 1.4 m/s, 1.1 s strides, a foot always down; ``run``: 3.5 m/s, 0.7 s strides, a
+    stance of 0.35 of each foot's stride, so both feet are off the floor between steps; ``jump``:
+    in place, every 1.2 s a 0.4 s dip and a 0.4 s flight of both feet (the pelvis rising 0.2 m);
+    ``sit_down``: standing ``seconds / 3``, sitting down over 1.5 s (hips and knees to 90 degrees,
+    the feet where they stand), seated for the rest; ``sit``: seated throughout; ``arms``: standing,
+    both arms waving up and down at 1 Hz; ``stand``: still; ``glide``: the still pose carried at
+    1.4 m/s (no step: fits no kind). The skeleton is in ``meta["asf"]``. Returns ``(Motion, cuts)``: the true cuts (``sit_down``: where
+    the descent starts and ends; else none).
+    """
+    if move not in MOVES:
+        raise ValueError(f"move must be one of {', '.join(MOVES)}, got {move!r}")
+    rng = np.random.default_rng(seed)
+    n = int(round(seconds * fps))
+    t = np.arange(n) / fps
+    joints, flight_m, cuts, down = np.zeros((n, 56)), np.zeros(n), [], None
+    if move in ("walk", "run"):
+        speed, cycle, knee, duty = (1.4, 1.1, 60.0, 0.6) if move == "walk" else (3.5, 0.7, 90.0, 0.35)
+        aim = speed
+        for _ in range(3):  # the stride that carries the body at the speed asked
+            joints, flying, down = _gait(t, aim, cycle, knee, duty)
+            joints = _flat_feet(joints)
+            trial = _with_skeleton(cmu_like_motion(np.hstack([np.zeros((n, 6)), joints]), fps))
+            aim *= speed / (_stand_on_floor(trial, np.where(flying, 0.02 / UNIT_M, 0.0), down=down) * UNIT_M)
+        flight_m = np.where(flying, 0.02, 0.0)
+    elif move == "jump":
+        ph = t % 1.2
+        dip = np.where(ph < 0.4, np.sin(np.pi * ph / 0.4), 0.0) + np.where(ph >= 0.8, np.sin(np.pi * (ph - 0.8) / 0.4), 0)
+        for side in "lr":
+            joints[:, _column(side + "femur", "x") - 6] = -40 * dip
+            joints[:, _column(side + "tibia", "x") - 6] = 70 * dip
+        tau = ph - 0.4
+        flight_m = np.where((tau >= 0) & (tau < 0.4), 9.81 / 2 * tau * (0.4 - tau), 0.0)
+    elif move in ("sit_down", "sit"):
+        a, b = (int(round(seconds / 3 * fps)), int(round((seconds / 3 + 1.5) * fps))) if move == "sit_down" else (0, 0)
+        x = np.clip((np.arange(n) - a) / max(b - a, 1), 0.0, 1.0)
+        k = x * x * (3 - 2 * x)
+        for side in "lr":
+            joints[:, _column(side + "femur", "x") - 6] = -90 * k
+            joints[:, _column(side + "tibia", "x") - 6] = 90 * k
+        cuts = [a, b] if move == "sit_down" else []
+    elif move == "arms":
+        for side, sign in (("l", 1), ("r", -1)):
+            joints[:, _column(side + "humerus", "z") - 6] = sign * 60 * np.sin(2 * np.pi * t)
+            joints[:, _column(side + "radius", "x") - 6] = 30 + 30 * np.sin(2 * np.pi * t)
+    joints = _flat_feet(joints) + rng.normal(0.0, noise_deg, joints.shape)
+    values = np.hstack([np.zeros((n, 6)), joints])
+    motion = _with_skeleton(cmu_like_motion(values, fps, frame_start=1, source=f"{move}-seed{seed}"))
+    _stand_on_floor(motion, flight_m / UNIT_M, glide=1.4 / UNIT_M if move == "glide" else None, down=down)
+    return motion, cuts
+
+
+def _stand_on_floor(motion, lift, glide=None, down=None):
+    """Root height so that the lowest foot touches the floor (y = 0) plus ``lift`` (file units);
+    along +z the root moves so that the foot down stays where it is (at the mean pace in the
+    air), or at ``glide`` units per second, feet and all. ``down``: which foot (0 left, 1 right)
+    is down in each frame, by default the lower. Returns the mean speed (units/s)."""
+    from .kinematics import joint_positions
+
+    pos = joint_positions(motion.meta["asf"], motion, scale=1.0)
+    names = (("lfoot", "ltoes", "ltibia"), ("rfoot", "rtoes", "rtibia"))
+    low = np.stack([np.min([pos[b][:, 1] for b in foot], axis=0) for foot in names], axis=1)
+    ahead = np.stack([np.mean([pos[b][:, 2] for b in foot], axis=0) for foot in names], axis=1)
+    v = motion.values
+    down = np.argmin(low, axis=1) if down is None else np.asarray(down)
+    v[:, 1] = -low[np.arange(motion.n_frames), down] + lift
+    if glide is not None:
+        v[:, 2] = np.arange(motion.n_frames) * glide / motion.fps
+        return glide
+    step = -np.diff(ahead[np.arange(motion.n_frames), down])
+    same = down[1:] == down[:-1]
+    step = np.where(same & (lift[1:] == 0), step, np.nan)
+    pace = np.nanmean(step) if np.any(np.isfinite(step)) else 0.0
+    v[:, 2] = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, pace))])
+    return float(v[-1, 2] - v[0, 2]) * motion.fps / max(motion.n_frames - 1, 1)

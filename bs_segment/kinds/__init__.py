@@ -16,8 +16,8 @@ The kinds, tried in this order (the first that fits names the clip):
     standing without a flight (no standing body is that tall); or the root travels but no foot
     ever leaves the floor (a glide, not steps).
 ``jump``
-    flights whose take-off had both feet on the floor (:data:`TAKEOFF_SECONDS` before it) with
-    the pelvis rising: two-footed take-offs are most of the flights.
+    flights that took off from both feet (both were down together since the flight before: a
+    run never has both feet down) with the pelvis rising: most of the flights.
 ``run``
     flights on one foot at a time while travelling (:data:`RUN_FLIGHTS` of them: a walk never
     leaves the floor, one foot is always down), or, where the feet are not known, a Froude number ``Fr = v^2 / (g L)`` past the walk-run
@@ -68,10 +68,9 @@ Constants and where they come from:
   deepest knee bend of walking (about 60 degrees in swing, J. Perry, *Gait Analysis*, 1992):
   :data:`LOW_HEIGHT`. On the floor the pelvis is within a thigh (half a leg, Winter: thigh
   0.245 H) of it: :data:`FLOOR_HEIGHT` is a third of a leg.
-* A foot off the floor by an ankle height in flight rises ``g T^2 / 8``; for the 0.074 L band
-  that is a flight of about 0.2 s; a take-off is two-footed when both feet were down within
-  half of that, :data:`TAKEOFF_SECONDS` = 0.1 s, before it. A walk has no flight (one foot is
-  always down), a run has one in every step: two flights (:data:`RUN_FLIGHTS`, of two samples
+* A walk has no flight (one foot is always down) and a double support in every step; a run
+  has a flight in every step and never a double support; a jump leaves from a double support
+  (Alexander 1989; Novacheck, "The biomechanics of running", Gait and Posture 7, 1998). Two flights (:data:`RUN_FLIGHTS`, of two samples
   or more each) while travelling are a run, not a stumble.
 * Definitions, not measurements: the pelvis is *floating* past 1.15 L (a standing leg is at
   most ``L`` long; 0.15 L for tiptoe and the skeleton's rest pose); a trunk *bends* past 45
@@ -92,7 +91,7 @@ import numpy as np
 
 from .body import ANKLE_SHARE, body_signals
 
-__all__ = ["KINDS", "kind_title", "behavior_titles", "clip_measures", "clip_kind", "with_kinds", "body_signals"]
+__all__ = ["KINDS", "kind_title", "behavior_titles", "measures_text", "clip_measures", "clip_kind", "with_kinds", "body_signals"]
 
 #: The vocabulary of kinds.
 KINDS = ("stand", "walk", "run", "jump", "turn", "sit", "sit_down", "stand_up", "crouch", "bend", "lie", "arms",
@@ -113,10 +112,12 @@ BEND_LEAN = 45.0
 TURN_DEGREES = 90.0
 TURN_RATE = 30.0
 ACTIVE_SPEED = 0.25
-TAKEOFF_SECONDS = 0.1
 RUN_FLIGHTS = 2
 CONTACT_SPEED = 1.0
 MARGIN = 1.25
+#: Limb and foot speeds are read over this long: human movement lies below about 6 Hz (Winter
+#: 2009, ch. 3), so differences over a tenth of a second keep it and average the sensors' noise.
+RATE_SECONDS = 0.1
 #: A clip's start and end heights are the means over this long.
 EDGE_SECONDS = 0.2
 #: Speeds and turn rates are read over this long (a gait cycle: a step's sway averages out).
@@ -126,6 +127,26 @@ WINDOW_SECONDS = 1.0
 def kind_title(kind):
     """``"sit_down"`` -> ``"Sit Down"``."""
     return " ".join(w.capitalize() for w in str(kind).split("_"))
+
+
+def measures_text(measures):
+    """A behaviour's or clip's measures in a few words (``"1.3 m/s, cycle 1.1 s"``), or ``""``."""
+    if not measures:
+        return ""
+    parts = []
+    if measures.get("speed") is not None:
+        parts.append(f"{measures['speed']:.2g} {measures.get('speed_unit', '')}".strip())
+    if measures.get("cycle_s"):
+        parts.append(f"cycle {measures['cycle_s']:.2g} s")
+    if measures.get("turn_rate_deg_s") is not None and measures["turn_rate_deg_s"] >= TURN_RATE:
+        parts.append(f"turning {measures['turn_rate_deg_s']:.0f} deg/s")
+    if measures.get("pelvis_height") is not None and measures["pelvis_height"] < LOW_HEIGHT:
+        parts.append(f"pelvis at {measures['pelvis_height']:.0%} of standing")
+    if measures.get("flight_share"):
+        parts.append(f"{measures['flight_share']:.0%} in the air")
+    if measures.get("limbs"):
+        parts.append(" and ".join(measures["limbs"]))
+    return ", ".join(parts)
 
 
 def behavior_titles(kinds):
@@ -152,12 +173,14 @@ class _Take:
         if b.feet:
             low = np.stack([b.height(f).min(axis=1) for f in b.feet], axis=1)  # (n, legs)
             centre = np.stack([f.mean(axis=1) for f in b.feet], axis=1)
-            vel = np.gradient(centre, axis=0) * b.fps
+            vel = _rate(centre, b.fps)
             vel -= np.einsum("nlk,k->nl", vel, b.up)[..., None] * b.up
             still = np.linalg.norm(vel, axis=2) < CONTACT_SPEED * L
             # a still foot carries weight: the floor is where the feet are when still
             self.floor = float(np.median(low[still])) if still.any() else float(np.percentile(low, 1))
-            self.contact = (low - self.floor < ANKLE_SHARE * L) & still
+            near = low - self.floor < ANKLE_SHARE * L
+            self.contact = near & still
+            self.airborne = ~self.contact.any(axis=1) & ~near.all(axis=1)  # no foot down, one off the floor
             self.feet_at = centre.mean(axis=1)
         else:
             self.floor = float(np.percentile(self.h_root, 90)) - L
@@ -165,9 +188,21 @@ class _Take:
         self.pelvis = (self.h_root - self.floor) / L
         # an arm's own motion is its hand's about the chest; a leg's, its foot's over the floor
         chest = b.chest if b.chest is not None else b.root
-        self.rel = {k: np.linalg.norm(np.gradient(p - chest if k.endswith("arm") else p, axis=0), axis=1) * b.fps / L
+        self.rel = {k: np.linalg.norm(_rate(p - chest if k.endswith("arm") else p, b.fps), axis=-1) / L
                     for k, p in b.limbs.items()}
         self.head = (b.height(b.head) - self.floor) / L if b.head is not None else None
+
+
+def _rate(x, fps):
+    """Rate of change of ``x`` (n, ...) per second over :data:`RATE_SECONDS` (centred, ends one-sided)."""
+    h = max(1, int(round(RATE_SECONDS * fps / 2)))
+    if x.shape[0] <= 2 * h:
+        return np.gradient(x, axis=0) * fps
+    out = np.empty_like(x)
+    out[h:-h] = (x[2 * h:] - x[:-2 * h]) / (2 * h)
+    out[:h] = (x[h:2 * h] - x[:h]) / h
+    out[-h:] = (x[-h:] - x[-2 * h:-h]) / h
+    return out * fps
 
 
 def _windowed(x, a, z, half):
@@ -213,7 +248,7 @@ def clip_measures(take, start, end, cycle_seconds=None):
         m["lean"] = m["end_lean"] = None
     if take.contact is not None:
         c = take.contact[a:z]
-        flight = ~c.any(axis=1)
+        flight = take.airborne[a:z]
         m["flight_share"] = float(flight.mean())
         m["lift_offs"] = int(((c[:-1] & ~c[1:]).sum()))
         m.update(_flights(take, a, z, flight))
@@ -241,12 +276,12 @@ def _edge(n, fps):
 
 def _flights(take, a, z, flight):
     """How many flights of ``a..z-1`` (two samples at least) and how many took off two-footed
-    with the pelvis rising."""
+    with the pelvis rising: both feet down together since the flight before (a run never has
+    both feet down, a jump takes off from both)."""
     c = take.contact
-    back = max(1, int(round(TAKEOFF_SECONDS * take.body.fps)))
-    n, two = 0, 0
-    i = 0
+    n, two, since = 0, 0, a
     f = np.concatenate([flight, [False]])
+    i = 0
     while i < z - a:
         if not f[i]:
             i += 1
@@ -257,9 +292,9 @@ def _flights(take, a, z, flight):
         if j > i:
             n += 1
             s = a + i
-            before = c[max(0, s - back):s]
-            rises = take.pelvis[a + i:a + j + 1].max() > take.pelvis[s - 1 if s > 0 else s]
-            two += bool(before.size and before.any(axis=0).all() and rises)
+            both = c[since:s].all(axis=1).any() if s > since else False
+            two += bool(both and take.pelvis[s:a + j + 1].max() > take.pelvis[max(s - 1, 0)])
+            since = a + j + 1
         i = j + 1
     return {"flights": n, "two_footed": two}
 
@@ -297,6 +332,8 @@ def clip_kind(m):
     if m["turn"] is not None and m["turn"] >= TURN_DEGREES and m["turn_rate"] >= TURN_RATE:
         return "turn"
     act = m["activity"]
+    if not act:
+        return None  # no limbs seen: standing still and a gesture look the same
     arms = max([v for k, v in act.items() if k.endswith("arm")], default=0.0)
     legs = max([v for k, v in act.items() if k.endswith("leg")], default=0.0)
     if max(arms, legs) >= ACTIVE_SPEED:
