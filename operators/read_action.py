@@ -180,6 +180,8 @@ def read_motion(source, *, bones=None):
                                     add(block, [pbone.name + s for s in (".lx", ".ly", ".lz")]), is_root=True))
                 meta["up"] = _up_in_bone_frame(obj, pbone)
                 meta["rest_height"] = _rest_height(obj, pbone)
+                meta["rig"] = _rig(pbone.bone)  # the bones, for the kinds' forward kinematics
+                meta["metres_per_unit"] = float(np.mean(obj.matrix_world.to_scale()))
 
     if not joints:
         raise ReadError(f"Action '{source.action.name}' has no rotation F-curves for the bones of '{obj.name}'")
@@ -210,6 +212,20 @@ def _rest_height(obj, root):
     head = np.array(root.bone.head_local, dtype=np.float64)
     ends = [np.array(v, dtype=np.float64) - head for b in obj.data.bones for v in (b.head_local, b.tail_local)]
     return rest_height(ends, up)
+
+
+def _rig(root):
+    """``Motion.meta["rig"]`` (``bs_segment.kinds.body``): ``root`` and the bones below it, parents
+    first, each ``(name, parent, head, rest, tail)`` in its parent's frame (``matrix_local``)."""
+    rows, stack = [], [(root, None)]
+    while stack:
+        bone, parent = stack.pop()
+        m = np.array(bone.matrix_local, dtype=np.float64)
+        rel = np.eye(4) if parent is None else np.linalg.inv(np.array(parent.matrix_local, dtype=np.float64)) @ m
+        rows.append((bone.name, parent.name if parent is not None else None, rel[:3, 3], rel[:3, :3],
+                     (0.0, float(bone.length), 0.0)))
+        stack.extend((child, bone) for child in reversed(list(bone.children)))
+    return rows
 
 
 def _escape(name):

@@ -2,46 +2,60 @@
 measures of its clips in the skeleton's own size (numpy only).
 
 Every length is in legs ``L``: the rest height every reader sets (``Motion.meta["rest_height"]``,
-the root over the lowest rest-pose joint). The pelvis is the root; the feet, hands and head come
-from forward kinematics of the skeleton the reader kept (``body.py``). The floor is the take's
-level the feet stand at when still (the median height of a still foot's lowest point; without a skeleton, the pelvis's 90th
-percentile height less ``L``: the body stands up at some time). A foot is *in contact* when its
-lowest point is within an ankle height of the floor and it moves less than ``L`` per second; a
-*flight* is a time with neither foot in contact.
+the root over the lowest rest-pose joint). The pelvis is the root; the feet, hands, head and
+chest come from forward kinematics of the skeleton the reader kept (``body.py``). The floor is
+the level the feet stand at when still (the median height of a still foot's lowest point;
+without a skeleton, the pelvis's 90th percentile height less ``L``: the body stands up at some
+time). A foot is *in contact* when its lowest point is within an ankle height of the floor and
+it moves less than ``L`` per second; the body is *in the air* when no foot is in contact and the
+pelvis is up (at :data:`LOW_HEIGHT` or more: a seat does not carry it). The *rise* of a clip is
+how much the middle of the trunk (half-way from pelvis to head, near the centre of mass) ends
+higher than it starts.
 
 The kinds, tried in this order (the first that fits names the clip):
 
 ``none``
     no up, rest height or root translation; or the pelvis higher than :data:`FLOAT_HEIGHT` of
-    standing without a flight (no standing body is that tall); or the root travels but no foot
-    ever leaves the floor (a glide, not steps).
+    standing, not in the air (no standing body is that tall).
 ``jump``
     flights that took off from both feet (both were down together since the flight before: a
-    run never has both feet down) with the pelvis rising: most of the flights.
+    run never has both feet down) with the pelvis rising as a thrown body does (at least half of
+    ``g T^2 / 8`` for a flight of ``T``): most of the flights.
 ``run``
-    flights on one foot at a time while travelling (:data:`RUN_FLIGHTS` of them: a walk never
-    leaves the floor, one foot is always down), or, where the feet are not known, a Froude number ``Fr = v^2 / (g L)`` past the walk-run
+    travelling (below), with :data:`RUN_FLIGHTS` flights or more (a walk never leaves the floor,
+    one foot is always down), or at a Froude number ``Fr = v^2 / (g L)`` past the walk-run
     transition :data:`FR_RUN` = 0.5 (Alexander 1989).
 ``walk``
-    the root travels faster than a walk's slowest speed (:data:`FR_WALK`) and the feet step.
+    travelling: the root faster than a walk's slowest speed (:data:`FR_WALK`), or steps that
+    carry it a foot length (:data:`FOOT_SHARE`) each or more; and a foot lifts off (the root
+    travelling with no foot lifting off is carried or leaning: not a walk, and when nothing
+    below fits either, no kind).
 ``sit_down`` / ``stand_up``
-    the pelvis ends :data:`DROP` of ``L`` lower / higher than it starts.
+    the trunk's middle ends :data:`DROP` of ``L`` lower, the pelvis carrying at least half of the
+    fall (a seat takes it) / the trunk's middle or the head ends :data:`DROP` higher, upright
+    (leaning less than :data:`BEND_LEAN` at the end: up from a seat or a bend).
 ``lie``
     the trunk (pelvis to head) leans more than :data:`LIE_LEAN` degrees from up with the
-    pelvis below :data:`LIE_HEIGHT`.
+    pelvis down at :data:`FLOOR_HEIGHT`.
 ``sit`` / ``crouch``
-    the pelvis below :data:`LOW_HEIGHT` of standing: ``sit`` where the trunk is not over the
+    the pelvis below :data:`LOW_HEIGHT` of standing and holding (not moving by ``DROP /
+    MARGIN``, else no kind: a sit-down as much as a sit): ``sit`` where the trunk is not over the
     feet (farther than a foot length :data:`FOOT_SHARE` from them: it is carried by a seat) or
     the pelvis is down at :data:`FLOOR_HEIGHT`; ``crouch`` where it balances over the feet.
 ``bend``
-    the pelvis up, the trunk leaning more than :data:`BEND_LEAN` degrees.
+    the pelvis up, the trunk leaning more than :data:`BEND_LEAN` degrees, or the head going
+    down by ``DROP`` into such a lean.
 ``turn``
     in place, turning through at least :data:`TURN_DEGREES` at :data:`TURN_RATE` or more.
 ``arms`` / ``legs``
-    in place, the hands / feet move relative to the pelvis faster than :data:`ACTIVE_SPEED`,
-    the arms / legs most.
+    in place, a hand moving about the chest / a foot moving faster than :data:`ACTIVE_SPEED`,
+    the arms / legs more by :data:`MARGIN` (else no kind).
 ``stand``
     in place, upright, nothing of the above.
+
+In place, a clip rising or falling by ``DROP / MARGIN`` or more (nearly a sit-down or
+stand-up), or travelling without a step, has no kind; so has one without a skeleton (no limbs:
+standing still and a gesture look the same).
 
 Constants and where they come from:
 
@@ -70,15 +84,21 @@ Constants and where they come from:
   0.245 H) of it: :data:`FLOOR_HEIGHT` is a third of a leg.
 * A walk has no flight (one foot is always down) and a double support in every step; a run
   has a flight in every step and never a double support; a jump leaves from a double support
-  (Alexander 1989; Novacheck, "The biomechanics of running", Gait and Posture 7, 1998). Two flights (:data:`RUN_FLIGHTS`, of two samples
-  or more each) while travelling are a run, not a stumble.
+  (Alexander 1989; T. F. Novacheck, "The biomechanics of running", Gait and Posture 7, 1998).
+  Two flights (:data:`RUN_FLIGHTS`, of two samples or more each) while travelling are a run,
+  not a stumble. A body in the air for ``T`` seconds rises ``g T^2 / 8``.
+* Speeds are read over a second (:data:`WINDOW_SECONDS`, a gait cycle), limb and foot speeds
+  over a tenth (:data:`RATE_SECONDS`: human movement lies below about 6 Hz, Winter 2009, ch. 3).
 * Definitions, not measurements: the pelvis is *floating* past 1.15 L (a standing leg is at
   most ``L`` long; 0.15 L for tiptoe and the skeleton's rest pose); a trunk *bends* past 45
   degrees (half-way to horizontal) and *lies* past 60 degrees; a limb is *active* when its end
-  moves relative to the pelvis by more than a quarter of a leg per second; a *turn* goes
-  through a quarter turn (90 degrees) at 30 degrees per second or more; a *gesture* (arms or
-  legs) and a *step* need their limb to move most by a margin of :data:`MARGIN`, else the clip
-  is ambiguous and has no kind.
+  moves by more than a quarter of a leg per second; a *turn* goes through a quarter turn (90
+  degrees) at 30 degrees per second or more; two readings *fit about equally* within a factor
+  :data:`MARGIN` = 1.25 of each other or of a threshold, and then the clip has no kind.
+
+None of these numbers was fitted on labelled takes; the rules were written while looking at
+where the CMU and Human3.6M clips went wrong (``bench/naming.py``), so its figures are not
+those of unseen data.
 
 A behaviour's kind is the kind of most of its clips' frames (more than half), or none.
 """
@@ -168,6 +188,7 @@ class _Take:
     def __init__(self, body):
         self.body = b = body
         L = b.leg
+        self.leg_m = b.metres * L if b.metres else ASSUMED_LEG_M
         self.h_root = b.height(b.root)
         self.flat = b.root - np.outer(self.h_root, b.up)
         if b.feet:
@@ -178,14 +199,14 @@ class _Take:
             still = np.linalg.norm(vel, axis=2) < CONTACT_SPEED * L
             # a still foot carries weight: the floor is where the feet are when still
             self.floor = float(np.median(low[still])) if still.any() else float(np.percentile(low, 1))
-            near = low - self.floor < ANKLE_SHARE * L
-            self.contact = near & still
-            self.airborne = ~self.contact.any(axis=1) & ~near.all(axis=1)  # no foot down, one off the floor
+            self.contact = (low - self.floor < ANKLE_SHARE * L) & still
             self.feet_at = centre.mean(axis=1)
         else:
             self.floor = float(np.percentile(self.h_root, 90)) - L
             self.contact = None
         self.pelvis = (self.h_root - self.floor) / L
+        # in the air: no foot down, and not carried by a seat (the pelvis is up)
+        self.airborne = None if self.contact is None else ~self.contact.any(axis=1) & (self.pelvis >= LOW_HEIGHT)
         # an arm's own motion is its hand's about the chest; a leg's, its foot's over the floor
         chest = b.chest if b.chest is not None else b.root
         self.rel = {k: np.linalg.norm(_rate(p - chest if k.endswith("arm") else p, b.fps), axis=-1) / L
@@ -222,8 +243,7 @@ def clip_measures(take, start, end, cycle_seconds=None):
     half = max(1, int(round(WINDOW_SECONDS * fps / 2)))
     d, dt = _windowed(take.flat, a, z, half)
     v = float(np.median(np.linalg.norm(d, axis=1) / (dt / fps))) / L  # legs per second
-    leg_m = b.metres * L if b.metres else ASSUMED_LEG_M
-    m = {"speed_legs": v, "froude": v * v * leg_m / G, "distance": float(np.linalg.norm(take.flat[z - 1] - take.flat[a])) / L}
+    m = {"speed_legs": v, "froude": v * v * take.leg_m / G, "distance": float(np.linalg.norm(take.flat[z - 1] - take.flat[a])) / L}
     if b.heading is not None:
         dh, dth = _windowed(b.heading, a, z, half)
         m["turn_rate"] = float(np.degrees(np.median(np.abs(dh) / (dth / fps))))
@@ -251,12 +271,13 @@ def clip_measures(take, start, end, cycle_seconds=None):
         flight = take.airborne[a:z]
         m["flight_share"] = float(flight.mean())
         m["lift_offs"] = int(((c[:-1] & ~c[1:]).sum()))
+        m["contact_share"] = float(c.any(axis=1).mean())
         m.update(_flights(take, a, z, flight))
         centre = (b.root[a:z] + (b.head[a:z] if b.head is not None else b.root[a:z])) / 2 - take.feet_at[a:z]
         centre -= np.outer(centre @ b.up, b.up)
         m["over_feet"] = float(np.median(np.linalg.norm(centre, axis=1))) / L
     else:
-        m.update(flight_share=None, lift_offs=None, flights=0, two_footed=0, over_feet=None)
+        m.update(flight_share=None, lift_offs=None, contact_share=None, flights=0, two_footed=0, over_feet=None)
     m["activity"] = {k: float(r[a:z].mean()) for k, r in take.rel.items()}
     m["cycle_s"] = cycle_seconds
     m["seconds"] = (z - a) / fps
@@ -293,7 +314,10 @@ def _flights(take, a, z, flight):
             n += 1
             s = a + i
             both = c[since:s].all(axis=1).any() if s > since else False
-            two += bool(both and take.pelvis[s:a + j + 1].max() > take.pelvis[max(s - 1, 0)])
+            # ballistic: a body in the air for T rises g T^2 / 8 (the pelvis at least half of that)
+            t_air = (j - i + 1) / take.body.fps
+            rise = (take.pelvis[s:a + j + 1].max() - take.pelvis[max(s - 1, 0)]) * take.leg_m
+            two += bool(both and rise >= 0.5 * G * t_air ** 2 / 8)
             since = a + j + 1
         i = j + 1
     return {"flights": n, "two_footed": two}
@@ -310,7 +334,8 @@ def clip_kind(m):
     travel = m["froude"] >= FR_WALK
     if feet and not travel and m["lift_offs"] >= 2:  # steps shorter than a foot shuffle in place
         travel = m["distance"] / m["lift_offs"] >= FOOT_SHARE
-    glide = travel and feet and m["lift_offs"] == 0 and m["flights"] == 0  # travels without a step
+    # the root travels but no foot lifts off: carried or leaning, not walking
+    glide = travel and feet and m["lift_offs"] == 0
     if travel and not glide:
         return "run" if m["froude"] >= FR_RUN or feet and m["flights"] >= RUN_FLIGHTS else "walk"
     lean, end_lean = m["lean"], m["end_lean"]
@@ -322,6 +347,8 @@ def clip_kind(m):
     if lean is not None and lean > LIE_LEAN and m["pelvis"] < FLOOR_HEIGHT:
         return "lie"
     if m["pelvis"] < LOW_HEIGHT:
+        if max(abs(m["rise"]), abs(m["pelvis_change"])) * MARGIN >= DROP:
+            return None  # low, but on its way down or up: a sit-down or stand-up as much as a sit
         if m["pelvis"] < FLOOR_HEIGHT or (m["over_feet"] is not None and m["over_feet"] > FOOT_SHARE):
             return "sit"
         return "crouch" if m["over_feet"] is not None else None

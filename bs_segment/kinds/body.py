@@ -1,11 +1,12 @@
 """The body's own signals for naming: where the pelvis, feet, hands and head are, by forward
-kinematics of the skeleton a reader kept in ``Motion.meta`` (a BVH hierarchy or an ASF skeleton).
+kinematics of the skeleton a reader kept in ``Motion.meta`` (a BVH ``hierarchy``, an ASF
+skeleton ``asf``, or a ``rig`` of bones with rest frames, as Blender's armatures have).
 
 A skeleton is read as a tree of nodes; node ``k`` sits at ``p_parent + W @ offset_k``, where
 ``W`` is its parent's world rotation (BVH: a joint's offset lives in its parent's frame) or its
 own (ASF: a bone runs along its own direction, ``kinematics.py``), and its world rotation is
 ``W_parent @ C R C^T`` (``R`` the joint's rotation in the motion, ``C`` the ASF axis frame;
-identity for BVH). The rest pose (every rotation the identity) gives each node's place in the
+identity for BVH) or, for a rig, ``W_parent @ B R`` (``B`` the bone's rest frame in its parent's). The rest pose (every rotation the identity) gives each node's place in the
 body: the legs are the root's subtrees that reach the floor, the feet their nodes within an
 ankle height of their lowest point, the hands the ends of the subtrees that branch off the
 spine to the sides, the head the highest end.
@@ -34,8 +35,9 @@ class _Node:
     parent: int  # -1 for the root
     offset: np.ndarray
     joint: str | None  # the motion joint rotating it
-    axis: np.ndarray | None  # ASF axis frame C
+    axis: np.ndarray | None  # ASF axis frame C: the joint turns by C R C^T
     own: bool  # its offset turns with its own rotation (ASF), else with its parent's (BVH)
+    rest: np.ndarray | None = None  # a rig bone's rest frame in its parent's: it turns by rest @ R
 
 
 @dataclass
@@ -91,8 +93,26 @@ def _asf_nodes(skel):
     return nodes
 
 
+def _rig_nodes(rig):
+    """Nodes of ``meta["rig"]``: rows ``(name, parent, head, rest, tail)``, parents first: the
+    bone's head in its parent's frame, its rest frame in its parent's (3, 3), and its tail in its
+    own frame (Blender's ``matrix_local`` of parent and bone, and ``(0, length, 0)``), all in
+    the frame and units of the root's translation (the root's own rest frame)."""
+    nodes, index, parents = [], {}, {row[1] for row in rig}
+    for name, parent, head, rest, tail in rig:
+        index[name] = len(nodes)
+        nodes.append(_Node(name, index.get(parent, -1), np.asarray(head, float), name, None, False,
+                           np.asarray(rest, float)))
+        if name not in parents:
+            nodes.append(_Node(name + ".end", index[name], np.asarray(tail, float), None, None, False))
+    nodes[0].offset = np.zeros(3)
+    return nodes
+
+
 def _nodes(motion):
     meta = motion.meta or {}
+    if meta.get("rig"):
+        return _rig_nodes(meta["rig"])
     if meta.get("asf") is not None:
         return _asf_nodes(meta["asf"])
     if meta.get("hierarchy"):
@@ -124,6 +144,8 @@ def _forward(nodes, rotations, origin, root_w):
         r = rotations.get(node.joint) if node.joint else None
         if r is not None and node.axis is not None:
             r = node.axis @ r @ node.axis.T
+        if node.rest is not None:
+            r = node.rest if r is None else node.rest @ r
         w = wp if r is None else wp @ r
         world[k] = w
         pos[k] = pos[node.parent] + (w if node.own else wp) @ node.offset
@@ -131,11 +153,8 @@ def _forward(nodes, rotations, origin, root_w):
 
 
 def _rest(nodes):
-    at = np.zeros((len(nodes), 3))
-    for k, node in enumerate(nodes):
-        if node.parent >= 0:
-            at[k] = at[node.parent] + node.offset
-    return at
+    """Every node's rest position (the root at the origin, every joint unturned)."""
+    return _forward(nodes, {}, np.zeros((1, 3)), np.eye(3))[:, 0]
 
 
 def _parts(nodes, rest, up, leg):
