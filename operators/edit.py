@@ -22,7 +22,7 @@ from bpy.props import EnumProperty, IntProperty
 
 from . import output
 from .job import SegmentJob
-from .pipeline import Outcome, SegmentFailed, prepare, run_core
+from .pipeline import Outcome, SegmentFailed, by_kind, prepare, run_core
 from .segment import ModalSegment, _armature_poll
 
 
@@ -182,7 +182,8 @@ def update_writer(summary_then):
     def write(obj, scene, prepared, result, report):
         old = output.load_summary(obj.animation_data.action) or summary_then
         restore_recorded_markers(obj, scene, old)
-        summary = output.build_summary(prepared.source, prepared.motion, result)
+        summary = output.build_summary(prepared.source, prepared.motion, result,
+                                       by_kind=by_kind(scene))
         adopt = users_cut_markers(obj, scene, old, summary["cuts"])
         summary = keep_grouping(summary, old)
         removal = output.write_output(obj, scene, prepared.source, summary, regrouped_report(report, summary),
@@ -253,7 +254,9 @@ def regroup(summary, keys, names=None):
         if prev is not None:
             name, custom = prev["name"], bool(prev.get("custom"))
         else:
-            name, custom = output.fresh_name(summary, taken), False
+            kinds = {s.get("kind") for s in clips}
+            kind = next(iter(kinds)) if len(kinds) == 1 and summary.get("by_kind") else None
+            name, custom = output.fresh_name(summary, taken, kind), False
             taken.append(name)
         cyc = [(_length(s), s["cycle_frames"]) for s in clips if s.get("cycle_frames")]
         cycle = sum(w * c for w, c in cyc) / sum(w for w, _c in cyc) if cyc else None

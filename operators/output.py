@@ -19,7 +19,8 @@ Written per armature object:
 
 import json
 
-from ..bs_segment.report import behavior_name
+from ..bs_segment.kinds import kind_title, measures_text
+from ..bs_segment.report import behavior_name, behavior_names
 from . import compat, ownership, stored
 
 REPORT_KEY = stored.REPORT_KEY
@@ -33,14 +34,16 @@ def default_name(number):
     return behavior_name(int(number) - 1)
 
 
-def fresh_name(summary, taken=()):
+def fresh_name(summary, taken=(), kind=None):
     """A default name no behaviour of this action has had (``summary["names_used"]``, every
-    name given since Segment, and ``taken``): ``"Behaviour k"`` for the smallest such k."""
+    name given since Segment, and ``taken``): ``"Behaviour k"`` for the smallest such k, or
+    with a ``kind`` its title (``"Walk"``, else ``"Walk k"`` for the smallest k from 2)."""
     used = set(summary.get("names_used") or []) | set(taken)
+    name = default_name if kind is None else (lambda k: kind_title(kind) + ("" if k == 1 else f" {k}"))
     k = 1
-    while default_name(k) in used:
+    while name(k) in used:
         k += 1
-    return default_name(k)
+    return name(k)
 
 
 def remember_names(summary):
@@ -107,25 +110,32 @@ def _py(v):
     return v
 
 
-def build_summary(source, motion, result):
-    """Plain dict of what the panel shows and the operators need (source frame numbers)."""
+def build_summary(source, motion, result, *, by_kind=True):
+    """Plain dict of what the panel shows and the operators need (source frame numbers).
+    ``by_kind``: behaviours are named by what the body does (``Walk``, ``Walk 2``; the core's
+    ``kinds``) where it has a kind, else (and always when False) ``Behaviour N``."""
     f0 = motion.frame_start
     fps = float(result.fps)
     behaviors = sorted(result.behaviors, key=lambda b: b.id)
     numbers = {b.id: i + 1 for i, b in enumerate(behaviors)}
+    titles = behavior_names(behaviors) if by_kind else [default_name(i + 1) for i in range(len(behaviors))]
     segs = [{
         "start": int(s.start) + f0,
         "end": int(s.end) + f0,
         "behavior": numbers.get(s.behavior),
         "word": s.word,
         "cycle_frames": _py(s.cycle_frames),
+        "kind": getattr(s, "kind", None),
+        "measures": _py(getattr(s, "measures", None)),
     } for s in result.segments]
     beh = []
     for b in behaviors:
         clips = [s for s in segs if s["behavior"] == numbers[b.id]]
         beh.append({
             "number": numbers[b.id],
-            "name": default_name(numbers[b.id]),
+            "name": titles[numbers[b.id] - 1],
+            "kind": getattr(b, "kind", None),
+            "measures": _py(getattr(b, "measures", None)),
             "custom": False,
             "id": int(b.id),
             "words": list(dict.fromkeys(c["word"] for c in clips if c["word"])),
@@ -156,6 +166,7 @@ def build_summary(source, motion, result):
         "cuts": [int(c) + f0 for c in result.cuts],
         "segments": segs,
         "behaviors": beh,
+        "by_kind": bool(by_kind),
     }
     _name_segments(summary)
     return remember_names(summary)
@@ -385,6 +396,7 @@ def sync_clip_list(obj, summary, *, active=None):
         item.end = int(s["end"])
         item.seconds = (s["end"] - s["start"] + 1) / fps
         item.cycle_frames = float(s["cycle_frames"] or 0.0)
+        item.details = measures_text(s.get("measures"))
     obj.bs_segment_clip_index = min(max(active, 0), max(len(clips) - 1, 0))
 
 

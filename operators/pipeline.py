@@ -80,7 +80,7 @@ def run_core(prepared, *, progress=None):
 
 def finish(obj, scene, prepared, result, report, *, write=True):
     """Build the summary and (``write``) replace the object's output (main thread)."""
-    summary = output.build_summary(prepared.source, prepared.motion, result)
+    summary = output.build_summary(prepared.source, prepared.motion, result, by_kind=by_kind(scene))
     removal = output.write_output(obj, scene, prepared.source, summary, report) if write else None
     return Outcome(prepared.source, prepared.motion, result, report, summary, prepared.info, removal)
 
@@ -93,6 +93,12 @@ def segment_object(obj, scene, params, *, progress=None, write=True, require_edi
     prepared = prepare(obj, scene, params, write=write, require_editable=require_editable)
     result, report = run_core(prepared, progress=progress)
     return finish(obj, scene, prepared, result, report, write=write)
+
+
+def by_kind(scene):
+    """The scene's setting: behaviours named by what the body does (default) or numbered."""
+    settings = getattr(scene, "bs_segment", None)
+    return bool(getattr(settings, "name_by_kind", True))
 
 
 def _one_line(exc):

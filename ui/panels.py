@@ -131,6 +131,7 @@ class _BehaviorPanel:
         row.prop(settings, "n_cuts")
         layout.prop(settings, "min_segment_seconds")
         layout.prop(settings, "bones")
+        layout.prop(settings, "name_by_kind")
         layout.separator()
         for job in output_jobs(obj):
             layout.label(text=job.short_status(), icon='SORTTIME')
@@ -186,6 +187,8 @@ class _BehaviorPanel:
                 col.label(text=f"Clip {i + 1}: {seg.get('behavior_name') or '-'}")
                 col.label(text=f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s")
                 col.label(text=f"Cycle {_fmt_cycle(seg.get('cycle_frames'), fps)}")
+                if 0 <= i < len(clips) and clips[i].details:
+                    col.label(text=clips[i].details)
         else:
             layout.label(text="Segment again to list the clips", icon='INFO')
         col = layout.column(align=True)

@@ -114,6 +114,12 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
                     "groups (the letters)",
         default=0.0, min=0.0, soft_max=10.0,
     )
+    name_by_kind: BoolProperty(
+        name="Name by Kind",
+        description="Name behaviours by what the body does (Walk, Walk 2, Sit Down, Arms ...) where its measures "
+                    "say it, else Behaviour N; off: always Behaviour N. Names you give always win",
+        default=True,
+    )
     bones: StringProperty(
         name="Bones",
         description="Comma-separated names of the bones to look at (empty = every keyed bone except the root)",
@@ -182,6 +188,8 @@ class BSSEG_PG_clip(bpy.types.PropertyGroup):
     seconds: FloatProperty(name="Seconds", description="Length of the clip in seconds")
     cycle_frames: FloatProperty(name="Cycle", description="The clip's own cycle length in frames (0: no cycle); "
                                                           "the list shows it in seconds")
+    details: StringProperty(name="Measures", description="What the clip's kind was read from: speed, cycle, "
+                                                         "turn rate, pelvis height, time in the air, limbs")
 
 
 classes = (BSSEG_PG_settings, BSSEG_PG_clip)

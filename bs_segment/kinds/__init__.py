@@ -162,7 +162,7 @@ def measures_text(measures):
         parts.append(f"turning {measures['turn_rate_deg_s']:.0f} deg/s")
     if measures.get("pelvis_height") is not None and measures["pelvis_height"] < LOW_HEIGHT:
         parts.append(f"pelvis at {measures['pelvis_height']:.0%} of standing")
-    if measures.get("flight_share"):
+    if (measures.get("flight_share") or 0) >= 0.05:
         parts.append(f"{measures['flight_share']:.0%} in the air")
     if measures.get("limbs"):
         parts.append(" and ".join(measures["limbs"]))
