@@ -23,7 +23,7 @@ from .motion import Y_UP, Joint, Motion, rest_height
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
            "cmu_like_motion", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library",
-           "synthetic_skeleton", "make_move_take", "MOVES", "UNIT_M"]
+           "synthetic_skeleton", "make_move_take", "make_moves_take", "MOVES", "UNIT_M"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
 CMU_DOFS = (
@@ -552,3 +552,19 @@ def _stand_on_floor(motion, lift, glide=None, down=None):
     pace = np.nanmean(step) if np.any(np.isfinite(step)) else 0.0
     v[:, 2] = np.concatenate([[0.0], np.cumsum(np.where(np.isfinite(step), step, pace))])
     return float(v[-1, 2] - v[0, 2]) * motion.fps / max(motion.n_frames - 1, 1)
+
+
+def make_moves_take(parts, *, fps=120.0):
+    """Takes of :func:`make_move_take` one after the other, ``parts`` ``[(move, seconds), ...]``
+    (seeds 0, 1, ...), the root going on from where it was. Returns ``(Motion, cuts)``: the
+    first frame of every part but the first."""
+    motions = [make_move_take(move, seconds=s, seed=k, fps=fps)[0] for k, (move, s) in enumerate(parts)]
+    values = [motions[0].values]
+    for m in motions[1:]:
+        v = m.values.copy()
+        v[:, [0, 2]] += values[-1][-1, [0, 2]] - v[0, [0, 2]]
+        values.append(v)
+    out = motions[0]
+    out.values = np.vstack(values)
+    out.source = "+".join(move for move, _ in parts)
+    return out, [int(c) for c in np.cumsum([m.n_frames for m in motions])[:-1]]

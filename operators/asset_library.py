@@ -4,8 +4,9 @@
 Once every take is segmented and the library behaviours are grouped, every segmented take is
 imported again (as the library command imported it) and each of its clips becomes an Action
 asset holding only its frames (keys inside the clip, the clip's ends evaluated; its frame
-range the clip's), in the catalogue of its library behaviour (``<skeleton>/L7``), tagged with
-its take, its seconds and its cycle. They are saved in ``DIR/ASSETS_NAME`` beside the
+range the clip's), in the catalogue of its library behaviour, named by its kind
+(``<skeleton>/Walk L7``, or ``<skeleton>/L7`` without one), tagged with its take, its seconds,
+its cycle and its kind. They are saved in ``DIR/ASSETS_NAME`` beside the
 catalogue file ``blender_assets.cats.txt``, so ``DIR`` added under *Preferences › File Paths
 › Asset Libraries* shows them in the Asset Browser, one catalogue per behaviour. Catalogue
 ids are derived from the skeleton and the behaviour's name, so a rerun keeps them.
@@ -17,7 +18,7 @@ import uuid
 
 from ..bs_segment import output_files
 from ..bs_segment.library import read_index
-from ..bs_segment.library.behaviors import BEHAVIORS_NAME
+from ..bs_segment.library.behaviors import BEHAVIORS_NAME, library_title
 from . import compat
 
 __all__ = ["ASSETS_NAME", "CATALOG_NAME", "catalog_id", "write_asset_library"]
@@ -43,7 +44,7 @@ def _catalog_text(behaviors):
     lines = ["# This is an Asset Catalog Definition file for Blender.", "#",
              "# Written by Behavior String: one catalogue per library behaviour.", "", "VERSION 1", ""]
     for b in behaviors:
-        path = f"{b['skeleton']}/{b['library_behavior']}"
+        path = f"{b['skeleton']}/{library_title(b)}"
         lines.append(f"{catalog_id(b['skeleton'], b['library_behavior'])}:{path}:{path.replace('/', '-')}")
     return "\n".join(lines) + "\n"
 
@@ -62,6 +63,8 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
     clips = _rows(os.path.join(out_dir, "clips.csv"))
     behaviors = _rows(os.path.join(out_dir, BEHAVIORS_NAME))
     skeleton = {b["library_behavior"]: b["skeleton"] for b in behaviors}
+    title = {b["library_behavior"]: library_title(b) for b in behaviors}
+    kind_of = {b["library_behavior"]: b.get("kind") or "none" for b in behaviors}
     by_take = {}
     for row in clips:
         if row.get("library_behavior"):
@@ -87,7 +90,7 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
         for row in by_take[take]:
             start, end = int(row["start"]), int(row["end"])
             name = row["library_behavior"]
-            action, _slot, new_curves = compat.new_action_for(obj.name, f"{stem} clip {row['clip']} {name}")
+            action, _slot, new_curves = compat.new_action_for(obj.name, f"{stem} clip {row['clip']} {title[name]}")
             for fc in fcurves:
                 dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, fc.group.name if fc.group else "")
                 dst.extrapolation = fc.extrapolation
@@ -99,11 +102,11 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
             action.asset_mark()
             data = action.asset_data
             data.catalog_id = catalog_id(skeleton[name], name)
-            data.description = (f"{name}: clip {row['clip']} of {take}, frames {start}-{end}, {row['seconds']} s"
+            data.description = (f"{title[name]}: clip {row['clip']} of {take}, frames {start}-{end}, {row['seconds']} s"
                                 + (f", cycle {row['cycle_seconds']} s" if row.get("cycle_seconds") else ""))
             for tag in (f"take:{take}", f"seconds:{float(row['seconds']):.1f}",
                         f"cycle:{float(row['cycle_seconds']):.2f}" if row.get("cycle_seconds") else "cycle:none",
-                        f"behavior:{name}"):
+                        f"behavior:{name}", f"kind:{kind_of[name]}"):
                 data.tags.new(tag, skip_if_exists=True)
             made += 1
         # only the clip actions stay: the imported rig, its data and its action go

@@ -3,7 +3,8 @@
 
 - ``clips.csv`` gains each clip's ``library_behavior`` (``L7``);
 - ``behaviors.csv`` (:data:`BEHAVIOR_COLUMNS`): one row per library behaviour: its name, its
-  skeleton, how many clips and takes, total seconds, median cycle and its most typical clip;
+  skeleton, how many clips and takes, total seconds, median cycle, its most typical clip and its
+  kind (``bs_segment.kinds``: the kind of more than half its clips' seconds, else empty);
 - ``vocabulary.jsonl`` (schema :data:`VOCABULARY_SCHEMA`): one line per clip with its
   embedding, which ``bs-segment similar`` reads.
 
@@ -26,14 +27,17 @@ from ..io._text import read_file
 from ..output_files import write_text
 from .. import vocabulary as voc
 
-__all__ = ["BEHAVIORS_NAME", "VOCABULARY_NAME", "VOCABULARY_SCHEMA", "BEHAVIOR_COLUMNS", "Vocabulary",
+__all__ = ["BEHAVIORS_NAME", "VOCABULARY_NAME", "VOCABULARY_SCHEMA", "BEHAVIOR_COLUMNS", "OLD_BEHAVIOR_COLUMNS",
+           "Vocabulary", "library_title",
            "previous_names", "build_vocabulary", "write_vocabulary", "read_vocabulary"]
 
 BEHAVIORS_NAME = "behaviors.csv"
 VOCABULARY_NAME = "vocabulary.jsonl"
 VOCABULARY_SCHEMA = "bs_segment.vocabulary/1"
 BEHAVIOR_COLUMNS = ("library_behavior", "skeleton", "clips", "takes", "seconds", "median_cycle_seconds",
-                    "typical_take", "typical_clip")
+                    "typical_take", "typical_clip", "kind")
+#: The behaviour table's columns before kinds (an older library's table is still its own).
+OLD_BEHAVIOR_COLUMNS = BEHAVIOR_COLUMNS[:-1]
 
 
 @dataclass
@@ -85,7 +89,9 @@ def _summaries(out, entry):
         if len(clips) != len(entry["clips"]) or any(
                 (c["start"] + f0, c["end"] + f0) != (e["start"], e["end"]) for c, e in zip(clips, entry["clips"])):
             return None
-        return block
+        segs = rep.get("segments") or []
+        kinds = [s.get("kind") for s in segs] if len(segs) == len(clips) else [None] * len(clips)
+        return dict(block, kinds=kinds)
     except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError):
         return None
 
@@ -109,8 +115,8 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
         if block is None:
             continue
         key = (block["skeleton"], tuple(block["features"]))
-        for c, clip in zip(block["clips"], e["clips"]):
-            by_skeleton.setdefault(key, []).append((e, clip, c, block["travel"]))
+        for c, clip, kind in zip(block["clips"], e["clips"], block["kinds"]):
+            by_skeleton.setdefault(key, []).append((e, clip, dict(c, kind=kind), block["travel"]))
     result = Vocabulary()
     next_used = set(used)
     for (skeleton, features), members in sorted(by_skeleton.items()):
@@ -133,7 +139,8 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
                 "library_behavior": names[g], "skeleton": skeleton, "clips": len(rows),
                 "takes": len({members[k][0]["take"] for k in rows}), "seconds": round(float(sizes[rows].sum()), 3),
                 "median_cycle_seconds": round(float(np.median(cycles)), 4) if cycles else None,
-                "typical_take": typical[0]["take"], "typical_clip": typical[1]["clip"]})
+                "typical_take": typical[0]["take"], "typical_clip": typical[1]["clip"],
+                "kind": _main_kind([(members[k][2]["kind"], sizes[k]) for k in rows])})
         for (e, clip, _, _), key, row in zip(members, keys, E):
             result.lines.append({"schema": VOCABULARY_SCHEMA, "take": e["take"], "clip": clip["clip"],
                                  "start": clip["start"], "end": clip["end"], "seconds": clip["seconds"],
@@ -141,6 +148,23 @@ def build_vocabulary(out, entries, *, previous=None, used=(), penalty=voc.LIBRAR
                                  "embedding": [round(float(v), 6) for v in row]})
     result.behaviors.sort(key=lambda b: voc.name_number(b["library_behavior"]))
     return result
+
+
+def _main_kind(kinds):
+    """The kind of more than half the seconds of ``[(kind, seconds), ...]``, else None."""
+    total = {}
+    for kind, seconds in kinds:
+        total[kind] = total.get(kind, 0.0) + float(seconds)
+    best = max(total, key=total.get) if total else None
+    return best if best is not None and total[best] * 2 > sum(total.values()) else None
+
+
+def library_title(row):
+    """How a library behaviour is shown (catalogue, asset): ``"Walk L7"`` by its kind, else ``"L7"``."""
+    from ..kinds import kind_title
+
+    kind = row.get("kind")
+    return f"{kind_title(kind)} {row['library_behavior']}" if kind else row["library_behavior"]
 
 
 def write_vocabulary(out, vocab, *, inputs=()):

@@ -16,7 +16,7 @@ import stat
 
 from ..errors import BSSegmentError
 from ..output_files import OutputFileError, check_within
-from .behaviors import BEHAVIOR_COLUMNS, BEHAVIORS_NAME, VOCABULARY_NAME, VOCABULARY_SCHEMA
+from .behaviors import BEHAVIOR_COLUMNS, BEHAVIORS_NAME, OLD_BEHAVIOR_COLUMNS, VOCABULARY_NAME, VOCABULARY_SCHEMA
 from .index import CLIP_COLUMNS, CLIPS_NAME, INDEX_NAME, INDEX_SCHEMA, OLD_CLIP_COLUMNS
 from .lock import LOCK_NAME
 
@@ -74,7 +74,7 @@ def _header_in(*headers):
 #: checked apart: an interrupted first run may leave the lock without it).
 _OWN_FILES = {
     CLIPS_NAME: ("clip table", _header_in(CLIP_COLUMNS, OLD_CLIP_COLUMNS)),
-    BEHAVIORS_NAME: ("behaviour table", _header_in(BEHAVIOR_COLUMNS)),
+    BEHAVIORS_NAME: ("behaviour table", _header_in(BEHAVIOR_COLUMNS, OLD_BEHAVIOR_COLUMNS)),
     VOCABULARY_NAME: ("vocabulary", lambda path: not _head(path) or _has_schema(path, VOCABULARY_SCHEMA)),
 }
 

@@ -9,7 +9,8 @@ import sys
 
 import pytest
 
-from bs_segment.synthetic import write_synthetic_library
+from bs_segment.library.behaviors import library_title
+from bs_segment.synthetic import acclaim_skeleton_text, make_moves_take, write_acclaim
 from conftest import REPO
 
 SCRIPT = os.path.join(REPO, "scripts", "bs_segment_blender.py")
@@ -44,7 +45,10 @@ def _run(args, tmp_path):
 
 def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, tmp_path):
     src = tmp_path / "src"
-    write_synthetic_library(src, n_takes=2, seconds=24.0, seed=10)
+    src.mkdir()
+    (src / "91.asf").write_text(acclaim_skeleton_text())      # takes of known motion: a walk, arms waving
+    for k, parts in enumerate(([("walk", 8.0), ("arms", 8.0)], [("arms", 8.0), ("walk", 8.0)]), start=1):
+        write_acclaim(make_moves_take(parts)[0], src / f"91_{k:02d}.amc")
     out = tmp_path / "out"
     r = _run(["--library", src, "--out", out, "--no-blend", "--assets"], tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
@@ -52,13 +56,15 @@ def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, tmp_path):
     clips = list(csv.DictReader((out / "clips.csv").open()))
     behaviors = list(csv.DictReader((out / "behaviors.csv").open()))
     assert clips and all(c["library_behavior"] for c in clips)
-    # the catalogue file: one catalogue per library behaviour, path <skeleton>/<name>
+    # the catalogue file: one catalogue per library behaviour, path <skeleton>/<kind and name> (Walk L3, or L3)
     cats = {}
     for line in (out / "blender_assets.cats.txt").read_text().splitlines():
         if line and not line.startswith("#") and not line.startswith("VERSION"):
             uid, path, _simple = line.split(":")
             cats[uid] = path
-    assert sorted(cats.values()) == sorted(f"{b['skeleton']}/{b['library_behavior']}" for b in behaviors)
+    assert sorted(cats.values()) == sorted(f"{b['skeleton']}/{library_title(b)}" for b in behaviors)
+    title = {b["library_behavior"]: library_title(b) for b in behaviors}
+    assert sorted(t.split()[0] for t in title.values()) == ["Arms", "Walk"]      # named by kind
     p = subprocess.run([sys.executable, "-c", PROBE, str(out / "library_assets.blend")], capture_output=True,
                        text=True, timeout=300)
     assert p.returncode == 0, p.stderr
@@ -68,9 +74,11 @@ def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, tmp_path):
     assert len(actions) == len(clips)
     by_name = {a["name"]: a for a in actions}
     for c in clips:
-        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {c['library_behavior']}"]
+        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {title[c['library_behavior']]}"]
         start, end = int(c["start"]), int(c["end"])
-        assert a["asset"] and cats[a["catalog"]].endswith("/" + c["library_behavior"])
+        assert a["asset"] and cats[a["catalog"]].endswith("/" + title[c["library_behavior"]])
+        kind = next(b["kind"] for b in behaviors if b["library_behavior"] == c["library_behavior"])
+        assert f"kind:{kind or 'none'}" in a["tags"]
         assert a["range"] == [start, end]
         assert a["curves"] > 0 and a["keys"] == [start, end]     # its frames only
         assert f"take:{c['take']}" in a["tags"] and f"seconds:{float(c['seconds']):.1f}" in a["tags"]

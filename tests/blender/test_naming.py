@@ -3,23 +3,9 @@ list, its measures in the clip details, the user's name winning, and naming turn
 
 import json
 
-import numpy as np
 import pytest
 
-from bs_segment.synthetic import acclaim_skeleton_text, make_move_take, write_acclaim
-
-
-def _joined(*parts):
-    """Generated takes one after the other, the root going on from where it was."""
-    motions = [make_move_take(move, seconds=s, seed=k)[0] for k, (move, s) in enumerate(parts)]
-    values = [motions[0].values]
-    for m in motions[1:]:
-        v = m.values.copy()
-        v[:, [0, 2]] += values[-1][-1, [0, 2]] - v[0, [0, 2]]
-        values.append(v)
-    out = motions[0]
-    out.values = np.vstack(values)
-    return out
+from bs_segment.synthetic import acclaim_skeleton_text, make_moves_take, write_acclaim
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +13,7 @@ def files(tmp_path_factory):
     folder = tmp_path_factory.mktemp("naming")
     asf = folder / "91.asf"
     asf.write_text(acclaim_skeleton_text())
-    motion = _joined(("walk", 8.0), ("arms", 8.0), ("walk", 8.0))
+    motion, _cuts = make_moves_take([("walk", 8.0), ("arms", 8.0), ("walk", 8.0)])
     return str(write_acclaim(motion, folder / "91_01.amc")), str(asf)
 
 

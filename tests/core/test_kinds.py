@@ -103,3 +103,28 @@ def test_cmu_clips_given_the_true_cuts(cmu_dir):
     rep = to_report(r, motion)
     assert [s["behavior_name"].split()[0] for s in rep["segments"]] == ["Walk", "Jump", "Walk", "Arms", "Walk",
                                                                          "Legs", "Arms"]
+
+
+def test_the_library_behaviours_carry_their_kind(tmp_path):
+    """Two takes of a walk and arms waving: behaviors.csv says which library behaviour is which."""
+    import csv
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from bs_segment.synthetic import acclaim_skeleton_text, make_moves_take, write_acclaim
+
+    src, out = tmp_path / "src", tmp_path / "out"
+    src.mkdir()
+    (src / "91.asf").write_text(acclaim_skeleton_text())
+    for k, parts in enumerate(([("walk", 8.0), ("arms", 8.0)], [("arms", 8.0), ("walk", 8.0)]), start=1):
+        write_acclaim(make_moves_take(parts)[0], src / f"91_{k:02d}.amc")
+    root = Path(__file__).resolve().parents[2]
+    r = subprocess.run([sys.executable, "-m", "bs_segment", "library", str(src), "--out", str(out), "--jobs", "1"],
+                       capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(root)))
+    assert r.returncode == 0, r.stdout + r.stderr
+    rows = list(csv.DictReader(open(out / "behaviors.csv")))
+    assert list(rows[0])[-1] == "kind"
+    assert sorted(b["kind"] for b in rows) == ["arms", "walk"]
+    assert all(int(b["takes"]) == 2 for b in rows)

@@ -86,7 +86,7 @@ def test_behaviors_csv_sums_its_clips(library):
     rows = table(out / "clips.csv")
     beh = table(out / "behaviors.csv")
     assert list(beh[0]) == ["library_behavior", "skeleton", "clips", "takes", "seconds", "median_cycle_seconds",
-                            "typical_take", "typical_clip"]
+                            "typical_take", "typical_clip", "kind"]
     assert {b["library_behavior"] for b in beh} == {r["library_behavior"] for r in rows}
     for b in beh:
         mine = [r for r in rows if r["library_behavior"] == b["library_behavior"]]
