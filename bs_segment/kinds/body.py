@@ -120,9 +120,12 @@ def _nodes(motion):
     return None
 
 
-def _rotations(motion, rows):
+def _rotations(motion, rows, only=None):
+    """World-free rotation matrices (n, 3, 3) of the motion's joints (``only``: of these names)."""
     out = {}
     for j in motion.joints:
+        if only is not None and j.name not in only:
+            continue
         if j.kind == "euler":
             out[j.name] = euler_matrices(motion.values[np.ix_(rows, list(j.channels))], j.order)
         elif j.kind in ("quaternion", "axis_angle"):
@@ -280,7 +283,7 @@ def body_signals(motion, *, fps=SIGNAL_FPS):
         head = pos[h_idx] if h_idx is not None else None
         chest = pos[c_idx] if c_idx is not None else None
     else:
-        root_w, fwd, rotations = np.eye(3), None, _rotations(motion, rows) if rot is not None else {}
+        root_w, fwd, rotations = np.eye(3), None, _rotations(motion, rows, only={rot.name}) if rot is not None else {}
     if rot is not None:  # any axis on the floor turns as the body's facing does
         fwd = _floor_axis(up) if fwd is None or not np.linalg.norm(fwd - (fwd @ up) * up) > 0 else fwd - (fwd @ up) * up
         heading = _heading(np.einsum("nij,j->ni", root_w @ rotations[rot.name], fwd), up)
