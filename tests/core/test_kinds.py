@@ -128,3 +128,24 @@ def test_the_library_behaviours_carry_their_kind(tmp_path):
     assert list(rows[0])[-1] == "kind"
     assert sorted(b["kind"] for b in rows) == ["arms", "walk"]
     assert all(int(b["takes"]) == 2 for b in rows)
+
+
+def test_the_command_line_table_names_the_behaviours_with_their_measures(tmp_path):
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from bs_segment.synthetic import acclaim_skeleton_text, make_moves_take, write_acclaim
+
+    (tmp_path / "91.asf").write_text(acclaim_skeleton_text())
+    motion, cuts = make_moves_take([("walk", 8.0), ("arms", 8.0)])
+    write_acclaim(motion, tmp_path / "91_01.amc")
+    root = Path(__file__).resolve().parents[2]
+    r = subprocess.run([sys.executable, "-m", "bs_segment", "segment", str(tmp_path / "91_01.amc"),
+                        "--asf", str(tmp_path / "91.asf")], capture_output=True, text=True,
+                       env=dict(os.environ, PYTHONPATH=str(root)))
+    assert r.returncode == 0, r.stderr
+    walk = next(line for line in r.stdout.splitlines() if line.startswith("Walk: "))
+    assert "; 1.4 m/s, cycle 1.1 s" in walk, r.stdout
+    assert any(line.startswith("Arms: ") for line in r.stdout.splitlines()), r.stdout
