@@ -428,7 +428,8 @@ def synthetic_skeleton():
 
 
 #: What :func:`make_move_take` can generate.
-MOVES = ("stand", "walk", "run", "jump", "sit_down", "sit", "arms", "glide")
+MOVES = ("stand", "walk", "run", "jump", "turn", "sit_down", "stand_up", "sit", "crouch", "bend", "lie", "arms", "legs",
+         "glide")
 
 
 def _column(bone, axis):
@@ -483,14 +484,27 @@ def make_move_take(move, *, seconds=6.0, fps=120.0, seed=0, noise_deg=0.3):
     in place, every 1.2 s a 0.4 s dip and a 0.4 s flight of both feet (the pelvis rising 0.2 m);
     ``sit_down``: standing ``seconds / 3``, sitting down over 1.5 s (hips and knees to 90 degrees,
     the feet where they stand), seated for the rest; ``sit``: seated throughout; ``arms``: standing,
-    both arms waving up and down at 1 Hz; ``stand``: still; ``glide``: the still pose carried at
-    1.4 m/s (no step: fits no kind). The skeleton is in ``meta["asf"]``. Returns ``(Motion, cuts)``: the true cuts (``sit_down``: where
-    the descent starts and ends; else none).
+    both arms waving up and down at 1 Hz; ``stand``: still; ``stand_up``: ``sit_down`` played
+    backwards; ``turn``: standing, turning on the spot at 60 degrees per second;
+    ``crouch``: hips and knees bent deep, the trunk leaning over the feet, held; ``bend``: standing, the
+    trunk bent 70 degrees forward within the first second; ``lie``: the body flat on its back;
+    ``legs``: standing on the left foot, the right leg kicking forward every 1.5 s; ``glide``: the
+    still pose carried at 1.4 m/s (no step: fits no kind). The skeleton is in ``meta["asf"]``.
+    Returns ``(Motion, cuts)``: the true cuts (``sit_down``, ``stand_up``: where the descent or
+    the rise starts and ends; else none).
     """
     if move not in MOVES:
         raise ValueError(f"move must be one of {', '.join(MOVES)}, got {move!r}")
+    if move == "stand_up":
+        motion, (a, b) = make_move_take("sit_down", seconds=seconds, fps=fps, seed=seed, noise_deg=noise_deg)
+        motion.values = motion.values[::-1].copy()
+        motion.source = f"stand_up-seed{seed}"
+        return motion, [motion.n_frames - b, motion.n_frames - a]
     rng = np.random.default_rng(seed)
     n = int(round(seconds * fps))
+    ramp = np.clip(np.arange(n) / fps, 0.0, 1.0)
+    ramp = ramp * ramp * (3 - 2 * ramp)
+    root_rot = np.zeros((n, 3))
     t = np.arange(n) / fps
     joints, flight_m, cuts, down = np.zeros((n, 56)), np.zeros(n), [], None
     if move in ("walk", "run"):
@@ -518,22 +532,39 @@ def make_move_take(move, *, seconds=6.0, fps=120.0, seed=0, noise_deg=0.3):
             joints[:, _column(side + "femur", "x") - 6] = -90 * k
             joints[:, _column(side + "tibia", "x") - 6] = 90 * k
         cuts = [a, b] if move == "sit_down" else []
+    elif move == "turn":
+        root_rot[:, 1] = 60.0 * t
+    elif move == "crouch":
+        for side in "lr":
+            joints[:, _column(side + "femur", "x") - 6] = -100
+            joints[:, _column(side + "tibia", "x") - 6] = 110
+        for bone, deg in (("lowerback", 30), ("upperback", 25), ("thorax", 15)):
+            joints[:, _column(bone, "x") - 6] = deg
+    elif move == "bend":
+        for bone, deg in (("lowerback", 30), ("upperback", 25), ("thorax", 15)):
+            joints[:, _column(bone, "x") - 6] = deg * ramp
+    elif move == "lie":
+        root_rot[:, 0] = -90.0
+    elif move == "legs":
+        joints[:, _column("rfemur", "x") - 6] = -70 * np.maximum(0.0, np.sin(2 * np.pi * t / 1.5)) ** 2
     elif move == "arms":
         for side, sign in (("l", 1), ("r", -1)):
             joints[:, _column(side + "humerus", "z") - 6] = sign * 60 * np.sin(2 * np.pi * t)
             joints[:, _column(side + "radius", "x") - 6] = 30 + 30 * np.sin(2 * np.pi * t)
     joints = _flat_feet(joints) + rng.normal(0.0, noise_deg, joints.shape)
-    values = np.hstack([np.zeros((n, 6)), joints])
+    values = np.hstack([np.zeros((n, 3)), root_rot, joints])
     motion = _with_skeleton(cmu_like_motion(values, fps, frame_start=1, source=f"{move}-seed{seed}"))
-    _stand_on_floor(motion, flight_m / UNIT_M, glide=1.4 / UNIT_M if move == "glide" else None, down=down)
+    _stand_on_floor(motion, flight_m / UNIT_M, glide=1.4 / UNIT_M if move == "glide" else None, down=down,
+                    lying=move == "lie")
     return motion, cuts
 
 
-def _stand_on_floor(motion, lift, glide=None, down=None):
+def _stand_on_floor(motion, lift, glide=None, down=None, lying=False):
     """Root height so that the lowest foot touches the floor (y = 0) plus ``lift`` (file units);
     along +z the root moves so that the foot down stays where it is (at the mean pace in the
     air), or at ``glide`` units per second, feet and all. ``down``: which foot (0 left, 1 right)
-    is down in each frame, by default the lower. Returns the mean speed (units/s)."""
+    is down in each frame, by default the lower; ``lying``: the lowest of all the bones touches
+    the floor, the root stays where it is. Returns the mean speed (units/s)."""
     from .kinematics import joint_positions
 
     pos = joint_positions(motion.meta["asf"], motion, scale=1.0)
@@ -541,6 +572,9 @@ def _stand_on_floor(motion, lift, glide=None, down=None):
     low = np.stack([np.min([pos[b][:, 1] for b in foot], axis=0) for foot in names], axis=1)
     ahead = np.stack([np.mean([pos[b][:, 2] for b in foot], axis=0) for foot in names], axis=1)
     v = motion.values
+    if lying:
+        v[:, 1] = -np.min([p[:, 1] for p in pos.values()], axis=0)
+        return 0.0
     down = np.argmin(low, axis=1) if down is None else np.asarray(down)
     v[:, 1] = -low[np.arange(motion.n_frames), down] + lift
     if glide is not None:

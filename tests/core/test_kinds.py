@@ -16,7 +16,8 @@ def _segment(move, **kw):
     return motion, bs.segment(motion, cuts=cuts)
 
 
-@pytest.mark.parametrize("move", ["stand", "walk", "run", "jump", "sit", "arms"])
+@pytest.mark.parametrize("move", ["stand", "walk", "run", "jump", "turn", "sit", "crouch", "bend", "lie", "arms",
+                                  "legs"])
 def test_a_generated_take_of_one_motion_gets_its_kind(move):
     _motion, r = _segment(move)
     assert [s.kind for s in r.segments] == [move]
@@ -41,6 +42,8 @@ def test_a_sit_down_is_a_stand_then_the_sit_down_then_a_sit():
     assert [s.kind for s in r.segments] == ["stand", "sit_down", "sit"]
     seated = r.segments[2].measures["pelvis_height"]
     assert 0.4 < seated < 0.7 < 0.95 < r.segments[0].measures["pelvis_height"]
+    _m, r = _segment("stand_up", seconds=7.5)                      # the same played backwards
+    assert [s.kind for s in r.segments] == ["sit", "stand_up", "stand"]
 
 
 def test_arms_name_the_arms_as_the_limbs_that_move_most():
@@ -87,7 +90,8 @@ def test_the_report_and_segmentation_carry_kind_and_measures():
 def test_titles_number_a_second_behaviour_of_a_kind():
     assert kind_title("sit_down") == "Sit Down"
     assert behavior_titles(["walk", None, "walk", "sit_down"]) == ["Walk", "Behaviour 2", "Walk 2", "Sit Down"]
-    assert set(KINDS) >= {"stand", "walk", "run", "jump", "sit_down", "arms", "legs", "lie"}
+    assert set(KINDS) == {"stand", "walk", "run", "jump", "turn", "sit", "sit_down", "stand_up", "crouch", "bend",
+                          "lie", "arms", "legs"}
 
 
 def test_cmu_clips_given_the_true_cuts(cmu_dir):
