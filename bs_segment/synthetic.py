@@ -593,6 +593,7 @@ def make_moves_take(parts, *, fps=120.0):
     (seeds 0, 1, ...), the root going on from where it was. Returns ``(Motion, cuts)``: the
     first frame of every part but the first."""
     motions = [make_move_take(move, seconds=s, seed=k, fps=fps)[0] for k, (move, s) in enumerate(parts)]
+    cuts = [int(c) for c in np.cumsum([m.n_frames for m in motions])[:-1]]
     values = [motions[0].values]
     for m in motions[1:]:
         v = m.values.copy()
@@ -601,4 +602,4 @@ def make_moves_take(parts, *, fps=120.0):
     out = motions[0]
     out.values = np.vstack(values)
     out.source = "+".join(move for move, _ in parts)
-    return out, [int(c) for c in np.cumsum([m.n_frames for m in motions])[:-1]]
+    return out, cuts

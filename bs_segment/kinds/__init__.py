@@ -22,8 +22,8 @@ The kinds, tried in this order (the first that fits names the clip):
     run never has both feet down) with the pelvis rising as a thrown body does (at least half of
     ``g T^2 / 8`` for a flight of ``T``): most of the flights.
 ``run``
-    travelling (below), with :data:`RUN_FLIGHTS` flights or more (a walk never leaves the floor,
-    one foot is always down), or at a Froude number ``Fr = v^2 / (g L)`` past the walk-run
+    travelling (below), with :data:`RUN_FLIGHTS` flights or more, and in at least a quarter of
+    its steps (:data:`RUN_STEP_SHARE`; a walk never leaves the floor, one foot is always down), or at a Froude number ``Fr = v^2 / (g L)`` past the walk-run
     transition :data:`FR_RUN` = 0.5 (Alexander 1989).
 ``walk``
     travelling: the root faster than a walk's slowest speed (:data:`FR_WALK`), or steps that
@@ -85,8 +85,9 @@ Constants and where they come from:
 * A walk has no flight (one foot is always down) and a double support in every step; a run
   has a flight in every step and never a double support; a jump leaves from a double support
   (Alexander 1989; T. F. Novacheck, "The biomechanics of running", Gait and Posture 7, 1998).
-  Two flights (:data:`RUN_FLIGHTS`, of two samples or more each) while travelling are a run,
-  not a stumble. A body in the air for ``T`` seconds rises ``g T^2 / 8``.
+  Two flights (:data:`RUN_FLIGHTS`, of two samples or more each) while travelling, and after
+  at least a quarter of the lift-offs (a run's flights are short and the sampled feet miss some;
+  a definition), are a run, not a stumble. A body in the air for ``T`` seconds rises ``g T^2 / 8``.
 * Speeds are read over a second (:data:`WINDOW_SECONDS`, a gait cycle), limb and foot speeds
   over a tenth (:data:`RATE_SECONDS`: human movement lies below about 6 Hz, Winter 2009, ch. 3).
 * Definitions, not measurements: the pelvis is *floating* past 1.15 L (a standing leg is at
@@ -133,6 +134,7 @@ TURN_DEGREES = 90.0
 TURN_RATE = 30.0
 ACTIVE_SPEED = 0.25
 RUN_FLIGHTS = 2
+RUN_STEP_SHARE = 0.25
 CONTACT_SPEED = 1.0
 MARGIN = 1.25
 #: Limb and foot speeds are read over this long: human movement lies below about 6 Hz (Winter
@@ -337,7 +339,8 @@ def clip_kind(m):
     # the root travels but no foot lifts off: carried or leaning, not walking
     glide = travel and feet and m["lift_offs"] == 0
     if travel and not glide:
-        return "run" if m["froude"] >= FR_RUN or feet and m["flights"] >= RUN_FLIGHTS else "walk"
+        flights = feet and m["flights"] >= max(RUN_FLIGHTS, RUN_STEP_SHARE * m["lift_offs"])
+        return "run" if m["froude"] >= FR_RUN or flights else "walk"
     lean, end_lean = m["lean"], m["end_lean"]
     upright = end_lean is None or end_lean < BEND_LEAN
     if m["rise"] <= -DROP and m["pelvis_change"] <= -DROP / 2:  # the pelvis carries the fall: a seat

@@ -87,6 +87,15 @@ def test_the_report_and_segmentation_carry_kind_and_measures():
     assert all(s["behavior_name"] == rep["behaviors"][s["behavior"]]["name"] for s in rep["segments"])
 
 
+def test_joined_moves_are_cut_where_each_starts_and_named_each_by_its_kind():
+    from bs_segment.synthetic import make_moves_take
+
+    motion, cuts = make_moves_take([("walk", 6.0), ("arms", 5.0), ("run", 6.0)])
+    assert cuts == [720, 1320] and motion.n_frames == 2040
+    r = bs.segment(motion, cuts=cuts)
+    assert [s.kind for s in r.segments] == ["walk", "arms", "run"]
+
+
 def test_titles_number_a_second_behaviour_of_a_kind():
     assert kind_title("sit_down") == "Sit Down"
     assert behavior_titles(["walk", None, "walk", "sit_down"]) == ["Walk", "Behaviour 2", "Walk 2", "Sit Down"]
