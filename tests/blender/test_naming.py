@@ -56,12 +56,18 @@ def test_tracks_strips_markers_and_clips_are_named_by_what_the_body_does(segment
     assert [b["name"] for b in report["behaviors"]] == ["Walk", "Arms"]
 
 
-def test_the_clip_details_show_the_measures(segmented):
-    _bpy, obj, action = segmented
+def test_the_clip_details_show_the_measures(segmented, ext):
+    from test_panels import _draw
+
+    bpy, obj, action = segmented
     walk, arms = obj.bs_segment_clips[0].details, obj.bs_segment_clips[1].details
     assert walk.startswith("1.4 m/s, cycle 1.1 s") and walk.endswith("leg and left leg"), walk
     assert "arm" in arms and "leg" not in arms, arms
     assert _summary(action)["segments"][0]["measures"]["speed_unit"] == "m/s"
+    obj.bs_segment_clip_index = 1
+    labels = _draw(ext, bpy.context, "draw_results").labels
+    assert "Clip 2: Arms" in labels and arms in labels, labels           # under the list, for the active clip
+    assert "name_by_kind" in _draw(ext, bpy.context, "draw_settings").props
 
 
 def test_a_second_walking_behaviour_is_walk_2(segmented):
