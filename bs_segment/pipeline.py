@@ -31,6 +31,7 @@ from .density_peaks import DensityPeaks
 from .errors import MotionError, ParameterError
 from .features import analysis_step, pose_features, speed
 from .key_words import key_words
+from .kinds import kind_reader
 from .motion import Motion
 from .presets import resolve_params
 from .periods import with_clip_periods
@@ -162,6 +163,9 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
         segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=known)
         steps = [replace(st, segments=sg, behaviors=bh) for st in steps
                  for sg, bh in [with_clip_periods(X, motion.fps, st.segments, st.behaviors, known=known)]]
+    name = kind_reader(motion)  # what the body does (kinds/)
+    segments, behaviors = name(segments, behaviors)
+    steps = [replace(st, segments=sg, behaviors=bh) for st in steps for sg, bh in [name(st.segments, st.behaviors)]]
     kws = key_word_cycles(words, stretches)
     t4 = time.perf_counter()
     report(1.0, "done")

@@ -7,7 +7,7 @@ to one cut fewer or more rewrites the markers, tracks, strips, clip list and sto
 from that stored segmentation: no new analysis, so it follows at once, and it is one undo
 step. A behaviour found again (sharing at least half of the smaller one's frames with a
 behaviour shown before, most shared first) keeps its name, the user's or ours; any other gets
-a name no behaviour of this action has had.
+a name no behaviour of this action has had (its kind's, ``Walk 2``, when naming by kind).
 """
 
 import json
@@ -59,7 +59,8 @@ def step_to(summary, n_cuts):
             old = old_by[named[beh["number"]]]
             beh.update(name=old["name"], custom=bool(old.get("custom")))
         else:
-            beh.update(name=output.fresh_name(summary, taken), custom=False)
+            kind = beh.get("kind") if summary.get("by_kind", True) else None
+            beh.update(name=output.fresh_name(summary, taken, kind=kind), custom=False)
             taken.append(beh["name"])
         beh.pop("track", None)
     output._name_segments(new)
