@@ -303,8 +303,7 @@ def test_saved_nla_tracks_one_strip_per_clip(segmented):
     assert len(user) == 1 and [st["name"] for st in user[0]["strips"]] == ["User Strip"], tracks
     ours = [t for t in tracks if t["name"] != "User Track"]
     assert len(ours) == len(rep["behaviors"]), [t["name"] for t in ours]
-    assert [t["name"] for t in ours] == [f"Behaviour {i + 1}" for i in range(len(ours))]
-    assert [t["name"] for t in ours] == [b["name"] for b in rep["behaviors"]]
+    assert [t["name"] for t in ours] == [b["name"] for b in rep["behaviors"]]   # named as the report names them
     # Each track's strips are exactly the clips of one behaviour of the report.
     want = sorted(sorted((int(seg["start"]), int(seg["end"])) for seg in rep["segments"] if seg["behavior"] == b["id"])
                   for b in rep["behaviors"])
@@ -476,8 +475,8 @@ def test_batch_imports_and_segments_cmu86_01(installed):
     rig = back["objects"][rigs[0]]
     assert rig["action"] == entry["action"]
     assert sorted(f for _, f in back["scene"]["markers"]) == sorted(rep["cuts"])
-    ours = [t for t in rig["tracks"] if t["name"].startswith("Behaviour ")]
-    assert len(ours) == len(rep["behaviors"])
+    ours = [t for t in rig["tracks"] if t["name"] in {b["name"] for b in rep["behaviors"]}]
+    assert len(ours) == len(rep["behaviors"]) == len(rig["tracks"])
     assert sorted((round(st["action_frame_start"]) for t in ours for st in t["strips"])) == \
         sorted(int(seg["start"]) for seg in rep["segments"])
     assert _stored_report(back["actions"][entry["action"]]["props"])["cuts"] == rep["cuts"]
@@ -528,6 +527,7 @@ def test_library_assets_open_in_the_real_binary(installed):
     in its library behaviour's catalogue, its frames only, tagged with its take."""
     import csv
 
+    from bs_segment.library.behaviors import library_title
     from bs_segment.synthetic import write_synthetic_library
 
     d = installed.folder / "assets"
@@ -538,6 +538,7 @@ def test_library_assets_open_in_the_real_binary(installed):
     assert r.returncode == 0, r.describe()
     assert "asset library" in r.stdout, r.describe()
     clips = list(csv.DictReader((out / "clips.csv").open()))
+    title = {b["library_behavior"]: library_title(b) for b in csv.DictReader((out / "behaviors.csv").open())}
     cats = {line.split(":")[0]: line.split(":")[1] for line in (out / "blender_assets.cats.txt").read_text().splitlines()
             if line and not line.startswith(("#", "VERSION"))}
     rb = installed.python("assets_readback.py", [], blend=out / "library_assets.blend")
@@ -546,7 +547,8 @@ def test_library_assets_open_in_the_real_binary(installed):
     assert back["objects"] == 0 and len(back["actions"]) == len(clips)
     by_name = {a["name"]: a for a in back["actions"]}
     for c in clips:
-        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {c['library_behavior']}"]
-        assert a["asset"] and cats[a["catalog"]].endswith("/" + c["library_behavior"])
+        name = title[c["library_behavior"]]                           # "Walk L3" by its kind, else "L3"
+        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {name}"]
+        assert a["asset"] and cats[a["catalog"]].endswith("/" + name)
         assert a["range"] == [int(c["start"]), int(c["end"])] == a["keys"]
         assert f"take:{c['take']}" in a["tags"]
