@@ -110,9 +110,14 @@ def _scene_of(bpy, obj):
 
 
 def _inputs(args):
-    """Every file the run reads (never written over): the .blend and the Acclaim files."""
+    """Every file the run reads (never written over): the .blend and the Acclaim files, with the
+    skeleton an ``.amc`` without ``--asf`` finds beside it."""
     files = [args.blend] if args.blend else []
-    return files + list(args.import_files or []) + ([args.asf] if args.asf else [])
+    found = []
+    if args.import_files and not args.asf:
+        from .import_acclaim import find_asf_for
+        found = [find_asf_for(p) for p in args.import_files if p.lower().endswith(".amc")]
+    return files + list(args.import_files or []) + ([args.asf] if args.asf else []) + [p for p in found if p]
 
 
 def _check_outputs(args, blend_path):
@@ -228,9 +233,11 @@ def _run(argv, out):
                 raise BadInput(str(exc)) from exc
     try:
         _save(bpy, args)
-    except RuntimeError as exc:
+    except (RuntimeError, output_files.OutputFileError) as exc:
         if pending is not None:
             pending.discard()
+        if isinstance(exc, output_files.OutputFileError):
+            raise BadInput(str(exc)) from exc
         raise BadInput(f"cannot save the .blend file: {' '.join(str(exc).split())}") from exc
     if pending is not None:
         pending.commit()
@@ -238,11 +245,14 @@ def _run(argv, out):
 
 
 def _save(bpy, args):
-    """--save-as / --save (Blender writes the .blend beside it and renames it into place)."""
+    """--save-as / --save: a copy under a temporary name beside the target, read back, then renamed
+    over it (:func:`.blend_file.save_blend`: a full disk never leaves a broken .blend); --save keeps
+    the file replaced as .blend1, as Blender does."""
+    from .blend_file import save_blend
     if args.save_as:
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save_as))
+        save_blend(bpy, args.save_as, label="--save-as")
     elif args.save:
-        bpy.ops.wm.save_mainfile()
+        save_blend(bpy, bpy.data.filepath, label="--save", backup=bpy.context.preferences.filepaths.save_version > 0)
 
 
 def _check_numbers(args):

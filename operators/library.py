@@ -88,16 +88,10 @@ def _bvh_importer(bpy):
 def _save_copy(bpy, path, out_dir, inputs):
     """Save the open file as ``path`` through a temporary file beside it and a rename, by the
     output rule inside ``out_dir`` (no link on the way, never over an input)."""
+    from .blend_file import save_blend
     make_folders(path, out_dir)
     output_files.check_output(path, inputs=inputs, label=".blend", within=out_dir)
-    folder = os.path.dirname(path)
-    tmp = os.path.join(folder, f".bs_segment-{os.getpid()}-{os.path.basename(path)}")
-    try:
-        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    save_blend(bpy, path)
 
 
 def _segment_take(bpy, task, args, out_dir, params, inputs=()):

@@ -393,6 +393,11 @@ def _read_only(folder, name):
     os.chmod(folder / name, 0o444)
 
 
+def _acclaim_files(folder):
+    (folder / "t.asf").write_text(_ASF)
+    (folder / "t_01.amc").write_text(_AMC)
+
+
 BATCH = [
     ("save-as-missing-folder", ["--json", "r.json", "--save-as", "no/such/out.blend"], None,
      "--save-as no/such/out.blend: the folder {folder}/no/such does not exist"),
@@ -427,6 +432,11 @@ BATCH = [
      "--save-as link.blend is the input file scene.blend: refusing to write over it"),
     ("save-as-hard-link-to-the-blend", ["--save-as", "hard.blend"], lambda f: os.link(f / "scene.blend", f / "hard.blend"),
      "--save-as hard.blend is the input file scene.blend: refusing to write over it"),
+    # issue 30: the skeleton an --import .amc finds beside it is an input too
+    ("json-is-the-skeleton-found-beside-the-take", ["--import", "t_01.amc", "--json", "t.asf"], _acclaim_files,
+     "--json t.asf is the input file {folder}/t.asf: refusing to write over it"),
+    ("save-as-is-the-skeleton-found-beside-the-take", ["--import", "t_01.amc", "--save-as", "t.asf"], _acclaim_files,
+     "--save-as t.asf is the input file {folder}/t.asf: refusing to write over it"),
 ]
 
 
@@ -503,3 +513,87 @@ def test_library_never_saves_a_blend_through_a_link_onto_a_take(bpy, tmp_path, f
                                            f"refusing to write through a link in {out}")
     assert index["90_02.amc"]["status"] == "ok" and (out / "90_02.blend").is_file()
     assert folder_state(src) == before and os.path.islink(out / "90_01.blend")
+
+
+def _file_size_limit(limit):
+    """For a child process: files it writes may grow to ``limit`` bytes, then a write fails (EFBIG),
+    as on a full disk. Chosen over a small tmpfs (mounting needs root) and over monkeypatching
+    (Blender writes the .blend in C): RLIMIT_FSIZE works for any user, on any file system, and
+    stops Blender's own writer half way, which is what a full disk does. Python ignores SIGXFSZ,
+    so the write returns an error instead of ending the process."""
+    import resource
+
+    def limit_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, resource.RLIM_INFINITY))
+    return limit_files
+
+
+def _full_disk_lines(where):
+    """The lines a save that met the size limit may give: Blender's writer meets it in a write it
+    checks (its error, whose reason differs between versions: 4.2 names a stale errno) or in one it
+    does not (a file cut short, found when the copy is read back)."""
+    return {f"{where}: cannot be saved (File too large)", f"{where}: cannot be saved (No such file or directory)",
+            f"{where}: the saved file does not read back (Missing DNA block; is the disk full?): it was not replaced"}
+
+
+@pytest.mark.parametrize("how", ["--save", "--save-as"])
+def test_batch_save_on_a_full_disk_keeps_the_blend_and_writes_no_report(bpy, blend_folder, folder_state, how):
+    """Issue 30: Blender said "Saved" and left a .blend cut short (it would not open), then the report
+    was written. The save goes to a temporary file that is read back before the rename: exit 2, one
+    line, the .blend (and every file of the folder) unchanged, no report."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    (blend_folder / "copy.blend").write_bytes((blend_folder / "scene.blend").read_bytes())
+    before = folder_state(blend_folder)
+    size = os.path.getsize(blend_folder / "scene.blend")
+    target = "scene.blend" if how == "--save" else "copy.blend"
+    args = ["--save"] if how == "--save" else ["--save-as", "copy.blend"]
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(blend_folder.parent / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "scene.blend",
+                        "--json", "r.json", "-q", *args], capture_output=True, text=True, env=env, cwd=blend_folder,
+                       timeout=300, preexec_fn=_file_size_limit(size // 2))
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] in _full_disk_lines(f"bs_segment: error: {how} {blend_folder}/{target}")
+    assert folder_state(blend_folder) == before
+
+
+def test_batch_save_keeps_the_replaced_file_as_blend1(ext, blend_folder, monkeypatch):
+    """--save through the checked save still keeps Blender's backup of the file it replaces."""
+    monkeypatch.chdir(blend_folder)
+    old = (blend_folder / "scene.blend").read_bytes()
+    status = ext.operators.batch.run_batch(["scene.blend", "--save", "-q"], out=io.StringIO(), err=io.StringIO())
+    assert status == 0
+    assert (blend_folder / "scene.blend1").read_bytes() == old
+    assert (blend_folder / "scene.blend").read_bytes() != old
+    assert not [f for f in os.listdir(blend_folder) if f.startswith(".bs_segment-")]
+
+
+def test_library_on_a_full_disk_is_a_failed_line_per_take_and_leaves_no_blend(bpy, tmp_path, folder_state):
+    """Issue 30: ``--library`` on a full disk left a .blend cut short in --out and ended with exit 2.
+    Each take whose .blend does not fit is its failed line (exit 1), no .blend nor temporary file is
+    left, the reports of the others and the index are whole (files may hold 500 kB: the reports
+    fit, the .blend files of about 1.5 MB do not)."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    from bs_segment.library import read_index
+    from bs_segment.synthetic import write_synthetic_library
+    src, out = tmp_path / "src", tmp_path / "out"
+    write_synthetic_library(src, n_takes=2, seconds=12.0, seed=4)
+    before = folder_state(src)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
+                        "--out", str(out), "-q"], capture_output=True, text=True, env=env, cwd=str(tmp_path),
+                       timeout=600, preexec_fn=_file_size_limit(500_000))
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    problems = []
+    index = read_index(out / "index.jsonl", problems)
+    assert problems == [] and sorted(index) == ["90_01.amc", "90_02.amc"]
+    for take in ("90_01", "90_02"):
+        assert index[f"{take}.amc"]["error"] in _full_disk_lines(f".blend {out}/{take}.blend")
+    assert not [p.name for p in out.iterdir() if p.suffix == ".blend" or
+                (p.name.startswith(".bs_segment-") and not p.name.endswith(".lock"))]
+    assert folder_state(src) == before
