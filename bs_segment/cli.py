@@ -271,6 +271,8 @@ def cmd_library(args):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}")
     for take, error in res.failed:
         print(f"  failed {take}: {error}")
+    if res.unwritten:
+        sys.stderr.write(f"error: {res.unwritten}: the reports written are in --out; run again once there is room\n")
     if res.interrupted:
         sys.stderr.write("error: interrupted: finished takes are in the index; run again to go on\n")
     return res.exit_status

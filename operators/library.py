@@ -156,7 +156,10 @@ def run(args, out, err, params):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}", file=out)
     for take, error in res.failed:
         print(f"  failed {take}: {error}", file=out)
-    if args.assets and not res.interrupted:
+    if res.unwritten:
+        print(f"bs_segment: error: {res.unwritten}: the reports written are in --out; run again once there is room",
+              file=err)
+    if args.assets and not res.interrupted and not res.unwritten:
         _assets(bpy, args, out_dir, out, err)
     if res.interrupted:
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)

@@ -1,7 +1,8 @@
 """The output folder is the library's own: empty, or holding what an earlier run wrote.
 
 Checked before any work (:func:`check_out_folder`): a folder that holds files but no index
-of the library's schema (nor the lock an earlier run left), or whose index, clip table,
+of the library's schema (an empty one beside the lock; the lock alone only with the library's
+temporary files), or whose index, clip table,
 behaviour table or vocabulary is a link, not a regular file, or not the library's, is
 refused with one line. What is
 written inside it afterwards follows :mod:`bs_segment.output_files` with ``within`` the
@@ -93,17 +94,24 @@ def check_out_folder(out):
         return
     index, lock = os.path.join(out, INDEX_NAME), os.path.join(out, LOCK_NAME)
     try:
-        has_index = _regular(index) is not None
+        index_st = _regular(index)
         has_lock = _regular(lock) is not None
-        if has_index and not has_lock and not _has_schema(index):
-            raise _refuse(index, f"is not the library's (no {INDEX_SCHEMA} line)")
-        if not (has_index or has_lock):
+        if index_st is None and not (has_lock and all(n.startswith(".bs_segment-") for n in names)):
             raise BSSegmentError(f"--out {out}: holds files the library did not write (no {INDEX_NAME}): "
                                  "give an empty folder or one an earlier run wrote")
+        own = []
         for name, (what, ours) in _OWN_FILES.items():
             path = os.path.join(out, name)
-            if _regular(path) is not None and not ours(path):
-                raise _refuse(path, f"is not the library's {what}")
+            if _regular(path) is not None:
+                if not ours(path):
+                    raise _refuse(path, f"is not the library's {what}")
+                own.append(name)
+        # An index is the library's by its schema line. Without one (empty: a run of no takes yet;
+        # damaged) only beside the lock and a table of the library's; a lock alone (a first run
+        # stopped before its index) only with the library's temporary files: a stale lock vouches
+        # for nothing else.
+        if index_st is not None and not (_has_schema(index) or (has_lock and (own or index_st.st_size == 0))):
+            raise _refuse(index, f"is not the library's (no {INDEX_SCHEMA} line)")
     except OSError as exc:
         raise BSSegmentError(f"--out {out}: cannot be read ({exc.strerror or exc})") from None
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 from ..errors import BSSegmentError
 from ..io._text import check_regular
-from ..output_files import Inputs, write_text
+from ..output_files import Inputs, OutputFileError, write_text
 from ..report import json_text
 from .behaviors import build_vocabulary, previous_names, write_vocabulary
 from .cluster import DaskClient, run_dask
@@ -40,10 +40,12 @@ class LibraryResult:
     failed: list = field(default_factory=list)
     interrupted: bool = False
     seconds: float = 0.0
+    #: Why the index (or the behaviour tables) could not be written at the end (a full disk), else None.
+    unwritten: str = None
 
     @property
     def exit_status(self):
-        return 130 if self.interrupted else (1 if self.failed else 0)
+        return 130 if self.interrupted else (1 if self.failed or self.unwritten else 0)
 
 
 def run_library(sources, out, *, asf=None, fps=None, preset="default", overrides=None, jobs=None,
@@ -170,8 +172,15 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
     asf_hashes = {}
 
     def flush(force=False):
+        """Rewrite the index and the clip table; one that cannot be written (a full disk) is said at
+        the end, and the run goes on (the index on disk stays the last whole one)."""
         if force or time.perf_counter() - last_flush[0] >= FLUSH_SECONDS:
-            write_index(out, entries, inputs=inputs, names=names)
+            try:
+                write_index(out, entries, inputs=inputs, names=names)
+            except OutputFileError as exc:
+                result.unwritten = one_line(exc)
+            else:
+                result.unwritten = None
             last_flush[0] = time.perf_counter()
 
     def fail(take, library, error, kind="failed"):
@@ -179,6 +188,7 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
         result.failed.append((take.rel, error))
         meter.add("failed", take.rel, error)
 
+    vocab_unwritten = None
     stop = StopSignals()
     try:
         with stop:
@@ -247,14 +257,19 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
             flush(force=True)
             stop.check()
             vocab = build_vocabulary(out, entries, previous=earlier, used=used, **vocabulary)
-            write_vocabulary(out, vocab, inputs=inputs)
-            names.clear()
-            names.update(vocab.names)
+            try:
+                write_vocabulary(out, vocab, inputs=inputs)
+            except OutputFileError as exc:
+                vocab_unwritten = one_line(exc)
+            else:
+                names.clear()
+                names.update(vocab.names)
     except (KeyboardInterrupt, Interrupted):
         result.interrupted = True
     finally:
         try:
             flush(force=True)
+            result.unwritten = result.unwritten or vocab_unwritten
             meter.end()
         finally:
             _unlock(lock)

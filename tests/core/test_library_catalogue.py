@@ -61,6 +61,12 @@ def _owned(folder):
     (folder / "out" / "index.jsonl").write_text(OWNED)
 
 
+def _lock_only(folder):
+    """An output folder holding only the lock a run left (stale: no run holds it)."""
+    (folder / "out").mkdir()
+    (folder / "out" / ".bs_segment-library.lock").write_text("")
+
+
 def _link(name, target):
     return lambda f: os.symlink(target, f / name)
 
@@ -109,6 +115,12 @@ REFUSED = [
      [], "--out {folder}/out: its index.jsonl is not a regular file: " + REFUSAL),
     ("lock-is-a-fifo", _both(_owned, lambda f: os.mkfifo(f / "out" / ".bs_segment-library.lock")),
      [], "--out {folder}/out: its .bs_segment-library.lock is not a regular file: " + REFUSAL),
+    # issue 30: a stale lock vouches for nothing but itself and the library's temporary files
+    ("stale-lock-beside-a-foreign-index", lambda f: (_lock_only(f), (f / "out" / "index.jsonl").write_text('{"a": 1}\n')),
+     [], "--out {folder}/out: its index.jsonl is not the library's (no bs_segment.library/1 line): " + REFUSAL),
+    ("stale-lock-beside-stray-files", lambda f: (_lock_only(f), (f / "out" / "notes.txt").write_text("mine\n")),
+     [], "--out {folder}/out: holds files the library did not write (no index.jsonl): give an empty folder or one an "
+         "earlier run wrote"),
     ("out-is-a-file", lambda f: (f / "out").write_text("x"), [], "--out {folder}/out: not a folder"),
     ("asf-is-a-fifo", lambda f: os.mkfifo(f / "p.asf"), ["--asf", "p.asf"], "--asf p.asf: is a FIFO, not a regular file"),
     *[(f"max-memory-{v or 'empty'}", None, [f"--max-memory={v}"], f"--max-memory {v!r}: give a size like 4G or 512M")
@@ -454,3 +466,59 @@ def test_the_fork_server_ends_quietly_when_the_runner_is_gone(error, printed):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert r.returncode == 1
     assert ("Traceback" in r.stderr) == printed, r.stderr
+
+
+# -- issue 30: a full disk, a stale lock --------------------------------------------------------------
+
+def _full_disk(monkeypatch, over):
+    """Every output file of more than ``over`` bytes fails to be written (its fsync: ENOSPC), as on a
+    disk with room for the small files only (``over=0``: none). Injected in this process (the runner
+    writes every file of --out itself), which works for any user on any file system."""
+    import errno
+    real = os.fsync
+
+    def fsync(fd):
+        if os.fstat(fd).st_size > over:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+    monkeypatch.setattr(os, "fsync", fsync)
+
+
+def test_a_full_disk_is_a_failed_line_per_report_and_exit_1(case, capsys, monkeypatch, folder_state):
+    """The reports do not fit, the index does: each take is its failed line, the index is whole."""
+    before = folder_state(case / "lib")
+    with monkeypatch.context() as m:
+        _full_disk(m, 8000)
+        status, out, err = _library(capsys)
+    assert (status, err) == (1, "")
+    problems = []
+    entries = read_index(case / "out" / "index.jsonl", problems)
+    assert problems == [] and sorted(entries) == TAKES
+    for t in TAKES:
+        why = f"report {case}/out/{t}.json: cannot be written (No space left on device)"
+        assert entries[t]["error"] == why and f"failed {t}: {why}" in out
+    assert sorted(p.name for p in (case / "out").iterdir()) == [".bs_segment-library.lock", "behaviors.csv", "clips.csv",
+                                                               "index.jsonl", "vocabulary.jsonl"]
+    assert folder_state(case / "lib") == before
+
+
+def test_a_disk_with_no_room_at_all_is_one_error_line_and_the_next_run_goes_on(case, capsys, monkeypatch):
+    """Not even the index of the failed takes fits: one error line, exit 1 (not 2: the run was
+    made), --out holds the lock and the index of no take written before the work (an empty file
+    takes no room); once there is room the next run does the work."""
+    with monkeypatch.context() as m:
+        _full_disk(m, 0)
+        status, out, err = _library(capsys)
+    assert status == 1
+    assert err == (f"error: index {case}/out/index.jsonl: cannot be written (No space left on device): the reports "
+                   "written are in --out; run again once there is room\n")
+    assert sorted(os.listdir(case / "out")) == [".bs_segment-library.lock", "index.jsonl"]
+    assert (case / "out" / "index.jsonl").read_bytes() == b""
+    assert _library(capsys)[::2] == (0, "")
+    assert sorted(read_index(case / "out" / "index.jsonl")) == TAKES
+
+
+def test_a_stale_lock_alone_is_the_librarys_folder(case, capsys):
+    _lock_only(case)
+    assert _library(capsys) [0] == 0
+    assert sorted(read_index(case / "out" / "index.jsonl")) == TAKES
