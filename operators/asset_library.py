@@ -8,7 +8,8 @@ range the clip's), in the catalogue of its library behaviour (``<skeleton>/L7``)
 its take, its seconds and its cycle. They are saved in ``DIR/ASSETS_NAME`` beside the
 catalogue file ``blender_assets.cats.txt``, so ``DIR`` added under *Preferences › File Paths
 › Asset Libraries* shows them in the Asset Browser, one catalogue per behaviour. Catalogue
-ids are derived from the skeleton and the behaviour's name, so a rerun keeps them.
+ids are derived from the skeleton and the behaviour's name, so a rerun keeps them, and knows
+them from the catalogues a user added in that file (kept as they were).
 """
 
 import csv
@@ -20,7 +21,7 @@ from ..bs_segment.library import read_index
 from ..bs_segment.library.behaviors import BEHAVIORS_NAME
 from . import compat
 
-__all__ = ["ASSETS_NAME", "CATALOG_NAME", "catalog_id", "write_asset_library"]
+__all__ = ["ASSETS_NAME", "CATALOG_NAME", "catalog_id", "check_asset_outputs", "write_asset_library"]
 
 #: The asset library's .blend inside the output folder.
 ASSETS_NAME = "library_assets.blend"
@@ -39,13 +40,57 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
-def _catalog_text(behaviors):
+def _ours(line):
+    """Whether a catalogue line is one this module writes (its id is derived from its path)."""
+    uid, _, rest = line.partition(":")
+    path = rest.partition(":")[0]
+    skeleton, _, name = path.rpartition("/")
+    return bool(skeleton) and uid.strip() == catalog_id(skeleton, name)
+
+
+def _users_catalogs(path):
+    """The catalogue lines of ``path`` that are not ours (a user's, added in the Asset Browser, which
+    writes this file once the folder is an asset library), in their order; [] for no file."""
+    from ..bs_segment.errors import BSSegmentError, MotionFileError
+    from ..bs_segment.io._text import read_lines
+    try:
+        lines = read_lines(path)
+    except MotionFileError as exc:
+        if exc.reason in ("no such file", "empty file"):
+            return []
+        raise BSSegmentError(f"asset catalogues {exc}: it is not replaced (the user's catalogues would be lost)") \
+            from None
+    return [text.strip() for _n, text in lines
+            if text.strip() and not text.lstrip().startswith("#") and not text.startswith("VERSION")
+            and not _ours(text)]
+
+
+def _catalog_text(behaviors, kept=()):
     lines = ["# This is an Asset Catalog Definition file for Blender.", "#",
-             "# Written by Behavior String: one catalogue per library behaviour.", "", "VERSION 1", ""]
+             "# Written by Behavior String: one catalogue per library behaviour; the other lines",
+             "# (catalogues added in the Asset Browser) are kept as they were.", "", "VERSION 1", "", *kept]
     for b in behaviors:
         path = f"{b['skeleton']}/{b['library_behavior']}"
         lines.append(f"{catalog_id(b['skeleton'], b['library_behavior'])}:{path}:{path.replace('/', '-')}")
     return "\n".join(lines) + "\n"
+
+
+def check_asset_outputs(out_dir, rels, inputs=()):
+    """Before any work: the asset library's two files may be written in ``out_dir`` (no link, folder,
+    FIFO; the user's catalogues readable), and no take's .blend is the asset file (``rels``: the
+    takes' .blend names). Raises BSSegmentError (one line)."""
+    from ..bs_segment.errors import BSSegmentError
+    if ASSETS_NAME in rels:
+        raise BSSegmentError(f"a take's .blend would be {ASSETS_NAME}, the asset library's name: rename the take")
+    if not os.path.isdir(out_dir):
+        return                          # made by the run: nothing in it yet
+    for name, label in ((CATALOG_NAME, "asset catalogues"), (ASSETS_NAME, "asset library")):
+        path = os.path.join(out_dir, name)
+        if os.path.islink(path):
+            raise BSSegmentError(f"{label} {path} is a symlink (to {os.readlink(path)}): refusing to write "
+                                 f"through a link in {out_dir}")
+        output_files.check_output(path, inputs=inputs, label=label, probe=False, within=out_dir)
+    _users_catalogs(os.path.join(out_dir, CATALOG_NAME))
 
 
 def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=None):
@@ -58,6 +103,7 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
     from .clips import _clip_keys, _set_keys
     from ..bs_segment.library.worker import Task
 
+    kept = _users_catalogs(os.path.join(out_dir, CATALOG_NAME))
     entries = read_index(os.path.join(out_dir, "index.jsonl"))
     clips = _rows(os.path.join(out_dir, "clips.csv"))
     behaviors = _rows(os.path.join(out_dir, BEHAVIORS_NAME))
@@ -112,7 +158,7 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
                 getattr(bpy.data, kind).remove(block)
         if source is not None and source not in before["actions"]:
             bpy.data.actions.remove(source)
-    output_files.write_text(os.path.join(out_dir, CATALOG_NAME), _catalog_text(behaviors), inputs=inputs,
+    output_files.write_text(os.path.join(out_dir, CATALOG_NAME), _catalog_text(behaviors, kept), inputs=inputs,
                             label="asset catalogues", within=out_dir)
     save_copy(os.path.join(out_dir, ASSETS_NAME))
     bpy.ops.wm.read_homefile(use_empty=True)

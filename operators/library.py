@@ -134,6 +134,8 @@ def run(args, out, err, params):
                        "--armature and --import")
     preset = params.pop("preset")
     out_dir = os.path.abspath(args.out)
+    if args.assets:
+        _check_assets(args, out_dir)
     core_params = {"preset": preset, **params}
 
     def runner(tasks, on_result, check):
@@ -165,6 +167,18 @@ def run(args, out, err, params):
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
     return res.exit_status
 
+
+
+def _check_assets(args, out_dir):
+    """--assets: its own outputs are checked before any work (exit 2 means nothing changed)."""
+    from .asset_library import check_asset_outputs
+    from .batch import BadInput
+    from ..bs_segment.library.takes import find_takes
+    try:
+        _, takes = find_takes(args.library, asf=args.asf, exclude=out_dir, suffixes=BLEND_SUFFIXES)
+        check_asset_outputs(out_dir, {blend_name(t.rel) for t in takes}, [t.path for t in takes])
+    except BSSegmentError as exc:
+        raise BadInput(str(exc)) from exc
 
 
 def _assets(bpy, args, out_dir, out, err):

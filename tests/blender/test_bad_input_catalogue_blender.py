@@ -597,3 +597,76 @@ def test_library_on_a_full_disk_is_a_failed_line_per_take_and_leaves_no_blend(bp
     assert not [p.name for p in out.iterdir() if p.suffix == ".blend" or
                 (p.name.startswith(".bs_segment-") and not p.name.endswith(".lock"))]
     assert folder_state(src) == before
+
+
+# -- issue 30: --assets checks its own outputs before any work, and keeps the user's catalogues ------
+
+@pytest.fixture(scope="module")
+def asset_source(tmp_path_factory):
+    from bs_segment.synthetic import write_synthetic_library
+    src = tmp_path_factory.mktemp("assets") / "src"
+    write_synthetic_library(src, n_takes=2, seconds=12.0, seed=4)
+    return src
+
+
+def _out_with(make):
+    def setup(folder):
+        (folder / "out").mkdir()
+        make(folder / "out")
+    return setup
+
+
+ASSET_CASES = [
+    ("catalogues-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "blender_assets.cats.txt")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a symlink (to ../mine.txt): refusing to write through "
+     "a link in {folder}/out"),
+    ("catalogues-a-folder", _out_with(lambda o: (o / "blender_assets.cats.txt").mkdir()),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a directory: give a file name"),
+    ("catalogues-a-fifo", _out_with(lambda o: os.mkfifo(o / "blender_assets.cats.txt")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a FIFO, not a regular file: refusing to write there"),
+    ("catalogues-binary", _out_with(lambda o: (o / "blender_assets.cats.txt").write_bytes(b"VERSION 1\n\x00\x01")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt: binary data, not a text motion file: it is not "
+     "replaced (the user's catalogues would be lost)"),
+    ("asset-blend-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "library_assets.blend")),
+     "asset library {folder}/out/library_assets.blend is a symlink (to ../mine.txt): refusing to write through a "
+     "link in {folder}/out"),
+    ("asset-blend-a-folder", _out_with(lambda o: (o / "library_assets.blend").mkdir()),
+     "asset library {folder}/out/library_assets.blend is a directory: give a file name"),
+    ("a-take-named-like-the-asset-file",
+     lambda f: (f / "src" / "library_assets.amc").write_bytes((f / "src" / "90_01.amc").read_bytes()),
+     "a take's .blend would be library_assets.blend, the asset library's name: rename the take"),
+]
+
+
+@pytest.mark.parametrize("setup, message", [c[1:] for c in ASSET_CASES], ids=[c[0] for c in ASSET_CASES])
+def test_assets_refused_before_any_work(fresh, ext, asset_source, tmp_path, monkeypatch, folder_state, setup, message):
+    import shutil
+    shutil.copytree(asset_source, tmp_path / "src")
+    (tmp_path / "mine.txt").write_text("the user's\n")
+    setup(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    before = folder_state(tmp_path)
+    err = io.StringIO()
+    status = ext.operators.batch.run_batch(["--library", "src", "--out", "out", "--assets", "--no-blend", "-q"],
+                                           out=io.StringIO(), err=err)
+    assert status == 2
+    assert err.getvalue().splitlines() == ["bs_segment: error: " + message.format(folder=tmp_path)]
+    assert folder_state(tmp_path) == before
+
+
+def test_an_assets_rerun_keeps_the_catalogues_the_user_added(fresh, ext, asset_source, tmp_path, monkeypatch):
+    """The Asset Browser writes blender_assets.cats.txt itself: a catalogue the user added there (and
+    its comment header) outlives a rerun; ours are replaced, not doubled."""
+    monkeypatch.chdir(tmp_path)
+    args = ["--library", str(asset_source), "--out", "out", "--assets", "--no-blend", "-q"]
+    err = io.StringIO()
+    assert ext.operators.batch.run_batch(args, out=io.StringIO(), err=err) == 0, err.getvalue()
+    cats = tmp_path / "out" / "blender_assets.cats.txt"
+    ours = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
+    assert ours
+    mine = "0d7e8a1c-1111-4222-8333-944455556666:Favourites/Walks:Favourites-Walks"
+    cats.write_text("# Blender's header\nVERSION 1\n\n" + mine + "\n" + "\n".join(ours) + "\n")
+    fresh.ops.wm.read_homefile(use_empty=True)
+    assert ext.operators.batch.run_batch(args + ["--retry-failed"], out=io.StringIO(), err=io.StringIO()) == 0
+    lines = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
+    assert lines == [mine] + ours
