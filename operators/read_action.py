@@ -3,8 +3,11 @@
 
 Values come straight from the action's F-curves: ``foreach_get`` on the keyframe
 coordinates when a curve has a key on every frame of the range (and nothing that
-changes its evaluation), ``FCurve.evaluate`` otherwise. The scene is not touched
-(no ``frame_set``). Row ``i`` of the motion is frame ``frame_start + i``.
+changes its evaluation); else the keys are read once and the frames between them are
+computed with numpy by Blender's rules (:func:`_sample`), ``FCurve.evaluate`` only for what
+those do not cover. A frame range longer than any capture (:data:`MAX_FRAMES`: a stray key
+far out) is refused with the range. The scene is not touched (no ``frame_set``). Row ``i``
+of the motion is frame ``frame_start + i``.
 """
 
 import math
@@ -19,6 +22,11 @@ from . import compat
 __all__ = ["ReadError", "ActionSource", "find_source", "read_motion"]
 
 _EULER_MODES = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+
+
+#: The longest frame range read (over an hour at 120 fps): a longer one is no capture but a
+#: stray key far out, which would have every frame up to it read and segmented.
+MAX_FRAMES = 500_000
 
 
 class ReadError(Exception):
@@ -67,6 +75,11 @@ def find_source(obj, scene, *, need_editable=True):
     fps = scene_fps(scene)
     if not fps > 0:
         raise ReadError(f"Scene frame rate {fps} is not positive")
+    n = frame_end - frame_start + 1
+    if n > MAX_FRAMES:
+        raise ReadError(f"Action '{action.name}' spans frames {frame_start} to {frame_end} ({n:,} frames, "
+                        f"{n / fps / 3600:.1f} hours at {fps:g} fps), more than the {MAX_FRAMES:,} frames of any "
+                        "capture: a stray key far out? Delete it, or set the action's Manual Frame Range")
     return ActionSource(obj, action, compat.object_slot(obj), frame_start, frame_end, fps)
 
 
@@ -80,19 +93,117 @@ def _bone_rotation(pbone):
 
 
 def _sample(fc, frames):
-    """Values of one F-curve at integer ``frames`` (float64)."""
+    """Values of one F-curve at integer ``frames`` (float64), as ``FCurve.evaluate`` gives them.
+
+    A key on every frame is copied as it is. Otherwise the keys are read once and the frames
+    between them computed with numpy by Blender's own rules (constant, linear and Bézier
+    segments, constant extrapolation, in Blender's float32), so a stray key far out costs
+    array work, not a Python call per frame; only what those rules do not cover (easing
+    types, linear extrapolation, modifiers) is evaluated frame by frame, and only there.
+    """
     n = len(frames)
     kps = fc.keyframe_points
-    plain = (len(kps) == n and not any(m.active and not m.mute for m in fc.modifiers))
-    if plain:
-        # Blender stores key coordinates as float32: a float32 buffer is copied as it is (a
-        # float64 one is converted value by value, 3x slower); widening after gives the same values
-        co = np.empty(2 * n, dtype=np.float32)
-        kps.foreach_get("co", co)
-        if np.array_equal(co[0::2].astype(np.float64), frames.astype(np.float64)):
-            return co[1::2].astype(np.float64)
+    m = len(kps)
+    if m == 0 or any(mod.active and not mod.mute for mod in fc.modifiers):
+        return _evaluated(fc, frames)
+    # Blender stores key coordinates as float32: a float32 buffer is copied as it is (a
+    # float64 one is converted value by value, 3x slower); widening after gives the same values
+    co = np.empty(2 * m, dtype=np.float32)
+    kps.foreach_get("co", co)
+    if m == n and np.array_equal(co[0::2].astype(np.float64), frames.astype(np.float64)):
+        return co[1::2].astype(np.float64)
+    x, y = co[0::2], co[1::2]
+    if m > 1 and not np.all(np.diff(x) > 0):
+        return _evaluated(fc, frames)            # keys out of order or on one frame: Blender's rules
+    f = frames.astype(np.float64)
+    out = np.empty(n, dtype=np.float64)
+    todo = np.zeros(n, dtype=bool)
+    k = np.searchsorted(x.astype(np.float64), f, side="right") - 1      # the key at or before each frame
+    on = (k >= 0) & (x[np.maximum(k, 0)].astype(np.float64) == f)
+    out[on] = y[k[on]]
+    outside = ~on & ((k < 0) | (k == m - 1))
+    if fc.extrapolation == 'CONSTANT':
+        out[outside] = np.where(k[outside] < 0, y[0], y[-1])
+    else:
+        todo |= outside
+    mid = ~on & ~outside
+    if mid.any():
+        ipo = np.empty(m, dtype=np.int32)
+        kps.foreach_get("interpolation", ipo)
+        seg = k[mid]
+        kind = ipo[seg]
+        vals = np.empty(len(seg), dtype=np.float64)
+        const, lin, bez = kind == _IPO_CONSTANT, kind == _IPO_LINEAR, kind == _IPO_BEZIER
+        vals[const] = y[seg[const]]
+        s = seg[lin]
+        t = (f[mid][lin].astype(np.float32) - x[s])
+        vals[lin] = ((y[s + 1] - y[s]) * t / (x[s + 1] - x[s]) + y[s]).astype(np.float64)
+        if bez.any():
+            vals[bez] = _bezier(kps, co, f[mid][bez], seg[bez])
+        out[mid] = vals
+        rest = np.flatnonzero(mid)[~(const | lin | bez)]
+        todo[rest] = True
+    if todo.any():
+        out[todo] = _evaluated(fc, frames[todo])
+    return out
+
+
+#: Keyframe.interpolation as ``foreach_get`` gives it (Blender's BEZT_IPO_*).
+_IPO_CONSTANT, _IPO_LINEAR, _IPO_BEZIER = 0, 1, 2
+
+
+def _evaluated(fc, frames):
     evaluate = fc.evaluate
-    return np.fromiter((evaluate(f) for f in frames.tolist()), dtype=np.float64, count=n)
+    return np.fromiter((evaluate(f) for f in frames.tolist()), dtype=np.float64, count=len(frames))
+
+
+def _bezier(kps, co, f, seg):
+    """Blender's Bézier segment (``fcurve_eval_keyframes_interpolate``) at times ``f`` inside the
+    segments starting at keys ``seg``: each handle cut to the segment's span so time runs forward
+    (``BKE_fcurve_correct_bezpart``), the cubic in time solved for its parameter (Newton's steps
+    kept inside the bracket, then halving what has not converged), the value's cubic at it, all
+    in float32 but the root."""
+    f32 = np.float32
+    m = len(co) // 2
+    left, right = np.empty(2 * m, dtype=np.float32), np.empty(2 * m, dtype=np.float32)
+    kps.foreach_get("handle_left", left)
+    kps.foreach_get("handle_right", right)
+    pts = co.reshape(-1, 2)
+    v1, v2, v3, v4 = pts[seg], right.reshape(-1, 2)[seg], left.reshape(-1, 2)[seg + 1], pts[seg + 1]
+    h1, h2 = v1 - v2, v4 - v3
+    span, l1, l2 = v4[:, 0] - v1[:, 0], np.abs(h1[:, 0]), np.abs(h2[:, 0])
+    cut1, cut2 = l1 > span, l2 > span               # each handle at most the span long
+    v2 = np.where(cut1[:, None], v1 - (span / np.where(cut1, l1, f32(1)))[:, None] * h1, v2)
+    v3 = np.where(cut2[:, None], v4 - (span / np.where(cut2, l2, f32(1)))[:, None] * h2, v3)
+    q0, q1, q2, q3 = (v[:, 0].astype(np.float64) for v in (v1, v2, v3, v4))
+    c0, c1 = q0 - f, 3.0 * (q1 - q0)
+    c2, c3 = 3.0 * (q0 - 2.0 * q1 + q2), q3 - q0 + 3.0 * (q1 - q2)
+    lo, hi = np.zeros(len(f)), np.ones(len(f))
+    t = np.clip(-c0 / np.where(q3 > q0, q3 - q0, 1.0), 0.0, 1.0)
+    for _ in range(8):
+        val = c0 + t * (c1 + t * (c2 + t * c3))
+        lo, hi = np.where(val < 0, t, lo), np.where(val < 0, hi, t)
+        slope = c1 + t * (2.0 * c2 + t * 3.0 * c3)
+        step = t - val / np.where(slope > 0, slope, 1.0)
+        t = np.where((slope > 0) & (step > lo) & (step < hi), step, 0.5 * (lo + hi))
+    val = c0 + t * (c1 + t * (c2 + t * c3))
+    loose = np.flatnonzero(np.abs(val) > 1e-9 * np.maximum(1.0, np.abs(f)))
+    if loose.size:
+        a, b = lo[loose], hi[loose]
+        cc = (c0[loose], c1[loose], c2[loose], c3[loose])
+        for _ in range(60):
+            mid = 0.5 * (a + b)
+            below = cc[0] + mid * (cc[1] + mid * (cc[2] + mid * cc[3])) < 0
+            a, b = np.where(below, mid, a), np.where(below, b, mid)
+        t[loose] = 0.5 * (a + b)
+    t = t.astype(f32)
+    y1, y2, y3, y4 = v1[:, 1], v2[:, 1], v3[:, 1], v4[:, 1]
+    e1, e2 = f32(3) * (y2 - y1), f32(3) * (y1 - f32(2) * y2 + y3)
+    e3 = y4 - y1 + f32(3) * (y2 - y3)
+    value = y1 + t * e1 + t * t * e2 + t * t * t * e3
+    eps = np.finfo(np.float32).eps
+    flat = (np.abs(y1 - y4) < eps) & (np.abs(y2 - y3) < eps) & (np.abs(y3 - y4) < eps)
+    return np.where(flat, y1, value).astype(np.float64)
 
 
 def _keyed(by_path, pbone, prop, size):

@@ -3,6 +3,7 @@
 import json
 from collections import Counter
 
+import numpy as np
 import pytest
 
 import scene_utils as su
@@ -172,3 +173,59 @@ def test_a_rig_whose_root_travels_gets_the_cores_cuts(fresh):
     core = bs.segment(motion).cuts
     assert got == [c + su.FRAME_START for c in core]
     assert len(got) == len(truth.cuts)
+
+
+# -- issue 30: keys read without a Python call per frame -----------------------------------------------
+
+def _evaluated(fc, frames):
+    return np.array([fc.evaluate(float(f)) for f in frames])
+
+
+@pytest.mark.parametrize("kinds", [("BEZIER",), ("LINEAR",), ("CONSTANT",), ("BEZIER", "LINEAR", "CONSTANT", "SINE"),
+                                   ("BEZIER", "BACK")])
+@pytest.mark.parametrize("extrapolation", ["CONSTANT", "LINEAR"])
+def test_sparse_keys_read_as_blender_evaluates_them(fresh, ext, kinds, extrapolation):
+    """Keys every few frames, a stray key far out, mixed interpolations and handle types: the
+    values read are Blender's own ``FCurve.evaluate`` at each frame, to within 1e-5 of the curve's size
+    (Blender solves the Bézier cubic in closed form and evaluates in float32: on a steep segment its
+    own answer moves by a few units in the last place of the parameter)."""
+    bpy = fresh
+    motion, _truth = su.take(seed=2)
+    obj, action = su.build_rig(bpy, motion, step=7, interpolation=kinds[0])
+    rng = np.random.default_rng(len(kinds))
+    fcs = su._fcurves(action, getattr(obj.animation_data, "action_slot", None))
+    for i, fc in enumerate(fcs):
+        fc.extrapolation = extrapolation
+        last = fc.keyframe_points[-1].co[0]
+        fc.keyframe_points.insert(last + 1000 + 13 * i, float(rng.normal()))
+        for k, kp in enumerate(fc.keyframe_points):
+            kp.interpolation = kinds[k % len(kinds)]
+            kp.handle_left_type = kp.handle_right_type = ("AUTO_CLAMPED", "FREE", "VECTOR")[(k + i) % 3]
+            if kp.handle_right_type == "FREE":           # a handle past the next key: corrected by Blender
+                kp.handle_right = (kp.co[0] + 25.0 * rng.random(), kp.co[1] + rng.normal())
+        fc.update()
+    frames = np.arange(-3, int(max(fc.keyframe_points[-1].co[0] for fc in fcs)) + 4)
+    sample = ext.operators.read_action._sample
+    for fc in fcs:
+        want = _evaluated(fc, frames)
+        got = sample(fc, frames)
+        bad = np.flatnonzero(np.abs(got - want) > 1e-5 * max(1.0, np.abs(want).max()))
+        keys = [(tuple(kp.co), kp.interpolation, tuple(kp.handle_left), tuple(kp.handle_right)) for kp in fc.keyframe_points
+                if abs(kp.co[0] - frames[bad[0]]) < 30] if bad.size else []
+        assert not bad.size, (fc.data_path, fc.array_index, frames[bad[:5]].tolist(), got[bad[:5]].tolist(),
+                              want[bad[:5]].tolist(), keys)
+
+
+def test_a_stray_key_far_out_is_refused_with_the_range(fresh):
+    """A key at frame 1e6 is no capture: Segment says the range at once and changes nothing."""
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=2)[0])
+    fc = su._fcurves(action, getattr(obj.animation_data, "action_slot", None))[0]
+    fc.keyframe_points.insert(1e6, 0.5)
+    before = su.snapshot(bpy)
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.bsseg.segment_action()
+    assert str(info.value).strip() == (
+        "Error: Action 'RigAction' spans frames 1 to 1000000 (1,000,000 frames, 9.3 hours at 30 fps), more than the "
+        "500,000 frames of any capture: a stray key far out? Delete it, or set the action's Manual Frame Range")
+    assert su.snapshot(bpy) == before
