@@ -172,8 +172,15 @@ class _Space:
         self.n, self.alpha, self.beta = n, float(alpha), float(beta)
         Xc = X - X.mean(axis=0)
         sub = Xc[:: max(1, n // 20000)]
-        _, V = np.linalg.eigh(sub.T @ sub)
-        Y = Xc @ V[:, ::-1]  # decreasing variance
+        if sub.shape[0] == n and d > n:
+            # more dimensions than points (thousands of joints): the points' own span holds every
+            # one of them, so its axes (a thin SVD, n x n work per dimension) keep every distance,
+            # where the d x d covariance's eigh grows with d^3
+            Y = Xc @ np.linalg.svd(Xc, full_matrices=False)[2].T  # decreasing variance
+            d = Y.shape[1]
+        else:
+            _, V = np.linalg.eigh(sub.T @ sub)
+            Y = Xc @ V[:, ::-1]  # decreasing variance
         del Xc
         self.perm, self.bounds = _leaf_order(Y, leaf or _LEAF)
         self.where = np.empty(n, dtype=np.int64)

@@ -45,6 +45,26 @@ def joint_quat(motion, j):
     return quat_from_axis_angle(v)
 
 
+def _rotation_vectors(motion, joints):
+    """Each joint's continuous rotation vectors (n, 3), as ``rotvec_from_quat(continuous_quat(
+    joint_quat(motion, j)), shortest=False)``, the joints of one kind, order and width at once
+    (thousands of joints: a few array calls, not several per joint)."""
+    n = motion.n_frames
+    out = [None] * len(joints)
+    kinds = {}
+    for k, j in enumerate(joints):
+        kinds.setdefault((j.kind, j.order if j.kind == "euler" else None, len(j.channels)), []).append(k)
+    for (kind, order, width), ks in kinds.items():
+        v = motion.values[:, [c for k in ks for c in joints[k].channels]]
+        v = v.reshape(n, len(ks), width).transpose(1, 0, 2).reshape(-1, width)     # joint after joint
+        q = quat_from_euler(v, order) if kind == "euler" else v if kind == "quaternion" else quat_from_axis_angle(v)
+        q = continuous_quat(q.reshape(len(ks), n, 4)).reshape(-1, 4)
+        rv = rotvec_from_quat(q, shortest=False).reshape(len(ks), n, 3)
+        for i, k in enumerate(ks):
+            out[k] = rv[i]
+    return out
+
+
 def pose_features(motion: Motion, *, rotation: str = "expmap", bones=None):
     """Pose matrix ``(n_frames, n_features)`` and the feature names.
 
@@ -69,15 +89,13 @@ def pose_features(motion: Motion, *, rotation: str = "expmap", bones=None):
     for j in raw:
         cols.append(motion.values[:, list(j.channels)])
         names += [motion.channels[c] for c in j.channels]
-    for j in motion.joints:
-        if j.kind in ("raw", "translation") or j.is_root:
-            continue
-        if wanted is not None and j.name not in wanted:
-            continue
-        if rotation == "expmap":
-            cols.append(rotvec_from_quat(continuous_quat(joint_quat(motion, j)), shortest=False))
+    chosen = [j for j in motion.joints if not (j.kind in ("raw", "translation") or j.is_root)
+              and (wanted is None or j.name in wanted)]
+    if rotation == "expmap":
+        for j, rv in zip(chosen, _rotation_vectors(motion, chosen)):
+            cols.append(rv)
             names += [f"{j.name}.ex", f"{j.name}.ey", f"{j.name}.ez"]
-            continue
+    for j in chosen if rotation != "expmap" else ():
         if j.kind == "euler":
             ang = motion.values[:, list(j.channels)]
             names += [motion.channels[c] for c in j.channels]

@@ -57,15 +57,16 @@ def continuous_quat(q):
     """Flip signs along time so consecutive quaternions lie in the same hemisphere.
 
     The first one gets ``w >= 0``. With this, a rotation passing through 180 degrees keeps
-    a continuous rotation vector (its angle goes on past pi instead of jumping).
+    a continuous rotation vector (its angle goes on past pi instead of jumping). ``q`` is
+    (n, 4), or (k, n, 4): k sequences along time, each on its own.
     """
     q = np.array(q, dtype=float)
-    if q.shape[0] == 0:
+    if q.shape[-2] == 0:
         return q
-    dots = np.einsum("ij,ij->i", q[1:], q[:-1])
-    flips = np.concatenate([[q[0, 0] < 0], dots < 0])
-    sign = np.where(np.cumsum(flips) % 2 == 1, -1.0, 1.0)
-    return q * sign[:, None]
+    dots = np.einsum("...ij,...ij->...i", q[..., 1:, :], q[..., :-1, :])
+    flips = np.concatenate([q[..., :1, 0] < 0, dots < 0], axis=-1)
+    sign = np.where(np.cumsum(flips, axis=-1) % 2 == 1, -1.0, 1.0)
+    return q * sign[..., None]
 
 
 def rotvec_from_quat(q, *, shortest=True):
