@@ -57,6 +57,9 @@ RELATIVE_FLOOR = 1e-2
 REACH_QUANTILE = 0.9
 #: Pairs of poses sampled for the median-distance bandwidth.
 _BANDWIDTH_SAMPLE = 200
+#: Columns whose bandwidths are found together (kernel_features: the sample's pairs x these
+#: columns of differences, 32 MB).
+_MEDIAN_SLAB = 200
 
 
 def standardize(X, groups=None, *, blocks=False):
@@ -71,9 +74,21 @@ def standardize(X, groups=None, *, blocks=False):
     X = X - X.mean(axis=0)
     groups = [[i] for i in range(X.shape[1])] if groups is None else groups
     tiny = 1e-12 * max(float(np.abs(X).max()) if X.size else 0.0, 1.0)
+    # the groups' covariances and their eigh a size at a time, one stacked call each (thousands of
+    # joints: not a Python step each); the covariance as np.cov(bias=True) makes it
+    eig = {}
+    by_size = {}
+    for k, g in enumerate(groups):
+        by_size.setdefault(len(g), []).append(k)
+    for size, ks in by_size.items():
+        G = X[:, [c for k in ks for c in groups[k]]].reshape(X.shape[0], len(ks), size)
+        G = G - G.mean(axis=0)
+        C = np.einsum("nbi,nbj->bij", G, G) / max(X.shape[0], 1)
+        for k, w, V in zip(ks, *np.linalg.eigh(C)):
+            eig[k] = (w, V)
     parts, out_blocks, at = [], [], 0
-    for g in groups:
-        w, V = np.linalg.eigh(np.atleast_2d(np.cov(X[:, g], rowvar=False, bias=True)))
+    for k, g in enumerate(groups):
+        w, V = eig[k]
         keep = w > max(tiny * tiny, RELATIVE_FLOOR * w.max())
         if keep.any():
             parts.append(X[:, g] @ (V[:, keep] / np.sqrt(w[keep])))
@@ -131,27 +146,66 @@ def kernel_features(Z, blocks=None, weights=None, *, bandwidths=None, n_landmark
         return np.zeros((n, 1)), []
     total = sum(w for _, w, _ in pairs)
     idx = np.unique(np.linspace(0, n - 1, min(n, n_landmarks)).astype(int))
-    medians = iter(_median_sq_dists(Z, [b for b, _, h in pairs if h is None]))
+    # the median bandwidths (as _median_sq_dists finds them), a slab of blocks at a time in one
+    # array call each: the pairs x columns differences of thousands of joints at once would take
+    # gigabytes, and a Python step per joint most of the time
+    todo, found = [b for b, _, h in pairs if h is None], []
+    rows = np.linspace(0, n - 1, min(n, _BANDWIDTH_SAMPLE)).astype(int)
+    if rows.size < 2:
+        found = [1.0] * len(todo)
+    else:
+        i, j = np.triu_indices(rows.size, 1)
+        R = Z[rows]
+        while len(found) < len(todo):
+            slab, width = [], 0
+            for b in todo[len(found):]:
+                if slab and width + len(b) > _MEDIAN_SLAB:
+                    break
+                slab.append(b)
+                width += len(b)
+            cols = R[:, [c for b in slab for c in b]]
+            sq = (cols[i] - cols[j]) ** 2
+            sums = np.add.reduceat(sq, np.cumsum([0] + [len(b) for b in slab[:-1]]), axis=1)
+            found += [h if h > 0 else 1.0 for h in np.median(sums, axis=0).tolist()]
+    medians = iter(found)
     h2s = [next(medians) if h is None else float(h) ** 2 for _, _, h in pairs]
-    # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair
-    scaled = [(S, S[idx], np.log(w / total))
-              for S, w in ((Z[:, b] / np.sqrt(h2), w) for (b, w, _), h2 in zip(pairs, h2s))]
+    # each block scaled by its bandwidth, its weight as a log term: one exp per block and pair;
+    # the blocks of one width side by side in a (blocks, rows, width) stack, so that thousands
+    # of joints are a few batched products, not a Python step each
+    by_width = {}
+    for (b, w, _), h2 in zip(pairs, h2s):
+        by_width.setdefault(len(b), []).append((b, np.sqrt(h2), np.log(w / total)))
+    stacks = []
+    for width, group in by_width.items():
+        S = np.stack([Z[:, b] / h for b, h, _ in group])
+        stacks.append((S, S[:, idx], np.array([lw for _, _, lw in group])[:, None, None]))
 
     def kernel(rows):
         K = None
-        for S, L, log_w in scaled:
-            D = _sq_dist(S[rows], L)
-            np.exp(np.subtract(log_w, D, out=D), out=D)
-            K = D if K is None else np.add(K, D, out=K)
+        for S, L, log_w in stacks:
+            A = S[:, rows]
+            per = max(1, (1 << 22) // max(1, A.shape[1] * L.shape[1]))   # 32 MB of distances at a time
+            for c in range(0, S.shape[0], per):
+                a, b = A[c:c + per], L[c:c + per]
+                D = np.matmul(a, b.transpose(0, 2, 1))
+                D *= -2.0
+                D += np.einsum("bij,bij->bi", a, a)[:, :, None]
+                D += np.einsum("bij,bij->bi", b, b)[:, None, :]
+                np.maximum(D, 0.0, out=D)
+                np.exp(np.subtract(log_w[c:c + per], D, out=D), out=D)
+                part = D.sum(axis=0)
+                K = part if K is None else np.add(K, part, out=K)
         return K
 
-    ev, V = np.linalg.eigh(kernel(idx))
+    # every row's kernel to the landmarks once (n x landmarks, never n x n): the landmarks' own
+    # rows are among them
+    K = np.empty((n, idx.size))
+    for a in range(0, n, 4096):
+        K[a:a + 4096] = kernel(slice(a, min(n, a + 4096)))
+    ev, V = np.linalg.eigh(K[idx])
     keep = ev > 1e-8 * ev.max()
     W = V[:, keep] / np.sqrt(ev[keep])
-    out = np.empty((n, int(keep.sum())))
-    for a in range(0, n, 4096):  # n x landmarks at a time, never n x n
-        out[a:a + 4096] = kernel(slice(a, min(n, a + 4096))) @ W
-    return out, h2s
+    return K @ W, h2s
 
 
 class _Costs:
