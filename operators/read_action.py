@@ -161,35 +161,36 @@ def _bezier(kps, co, f, seg):
     """Blender's Bézier segment (``fcurve_eval_keyframes_interpolate``) at times ``f`` inside the
     segments starting at keys ``seg``: each handle cut to the segment's span so time runs forward
     (``BKE_fcurve_correct_bezpart``), the cubic in time solved for its parameter (Newton's steps
-    kept inside the bracket, then halving what has not converged), the value's cubic at it, all
-    in float32 but the root."""
+    from the straight line's guess; what has not converged then halved inside its bracket), the
+    value's cubic at it, all in float32 but the root. The cubics are made once per segment."""
     f32 = np.float32
     m = len(co) // 2
     left, right = np.empty(2 * m, dtype=np.float32), np.empty(2 * m, dtype=np.float32)
     kps.foreach_get("handle_left", left)
     kps.foreach_get("handle_right", right)
+    first = np.empty(len(seg), dtype=bool)            # ``seg`` rises with time: its runs are the segments
+    first[:1] = True
+    np.not_equal(seg[1:], seg[:-1], out=first[1:])
+    used, at = seg[first], np.cumsum(first) - 1
     pts = co.reshape(-1, 2)
-    v1, v2, v3, v4 = pts[seg], right.reshape(-1, 2)[seg], left.reshape(-1, 2)[seg + 1], pts[seg + 1]
+    v1, v2, v3, v4 = pts[used], right.reshape(-1, 2)[used], left.reshape(-1, 2)[used + 1], pts[used + 1]
     h1, h2 = v1 - v2, v4 - v3
     span, l1, l2 = v4[:, 0] - v1[:, 0], np.abs(h1[:, 0]), np.abs(h2[:, 0])
     cut1, cut2 = l1 > span, l2 > span               # each handle at most the span long
     v2 = np.where(cut1[:, None], v1 - (span / np.where(cut1, l1, f32(1)))[:, None] * h1, v2)
     v3 = np.where(cut2[:, None], v4 - (span / np.where(cut2, l2, f32(1)))[:, None] * h2, v3)
     q0, q1, q2, q3 = (v[:, 0].astype(np.float64) for v in (v1, v2, v3, v4))
-    c0, c1 = q0 - f, 3.0 * (q1 - q0)
-    c2, c3 = 3.0 * (q0 - 2.0 * q1 + q2), q3 - q0 + 3.0 * (q1 - q2)
-    lo, hi = np.zeros(len(f)), np.ones(len(f))
-    t = np.clip(-c0 / np.where(q3 > q0, q3 - q0, 1.0), 0.0, 1.0)
-    for _ in range(8):
+    c1, c2, c3 = (c[at] for c in (3.0 * (q1 - q0), 3.0 * (q0 - 2.0 * q1 + q2), q3 - q0 + 3.0 * (q1 - q2)))
+    c0 = q0[at] - f
+    t = np.clip(-c0 / (q3 - q0)[at], 0.0, 1.0)
+    for _ in range(4):
         val = c0 + t * (c1 + t * (c2 + t * c3))
-        lo, hi = np.where(val < 0, t, lo), np.where(val < 0, hi, t)
         slope = c1 + t * (2.0 * c2 + t * 3.0 * c3)
-        step = t - val / np.where(slope > 0, slope, 1.0)
-        t = np.where((slope > 0) & (step > lo) & (step < hi), step, 0.5 * (lo + hi))
+        t = np.clip(t - val / np.where(slope > 0, slope, 1.0), 0.0, 1.0)
     val = c0 + t * (c1 + t * (c2 + t * c3))
     loose = np.flatnonzero(np.abs(val) > 1e-9 * np.maximum(1.0, np.abs(f)))
-    if loose.size:
-        a, b = lo[loose], hi[loose]
+    if loose.size:                                    # a handle near flat in time: halve the bracket
+        a, b = np.zeros(loose.size), np.ones(loose.size)
         cc = (c0[loose], c1[loose], c2[loose], c3[loose])
         for _ in range(60):
             mid = 0.5 * (a + b)
@@ -198,12 +199,11 @@ def _bezier(kps, co, f, seg):
         t[loose] = 0.5 * (a + b)
     t = t.astype(f32)
     y1, y2, y3, y4 = v1[:, 1], v2[:, 1], v3[:, 1], v4[:, 1]
-    e1, e2 = f32(3) * (y2 - y1), f32(3) * (y1 - f32(2) * y2 + y3)
-    e3 = y4 - y1 + f32(3) * (y2 - y3)
-    value = y1 + t * e1 + t * t * e2 + t * t * t * e3
+    e1, e2, e3 = (e[at] for e in (f32(3) * (y2 - y1), f32(3) * (y1 - f32(2) * y2 + y3), y4 - y1 + f32(3) * (y2 - y3)))
+    value = y1[at] + t * e1 + t * t * e2 + t * t * t * e3
     eps = np.finfo(np.float32).eps
-    flat = (np.abs(y1 - y4) < eps) & (np.abs(y2 - y3) < eps) & (np.abs(y3 - y4) < eps)
-    return np.where(flat, y1, value).astype(np.float64)
+    flat = ((np.abs(y1 - y4) < eps) & (np.abs(y2 - y3) < eps) & (np.abs(y3 - y4) < eps))[at]
+    return np.where(flat, y1[at], value).astype(np.float64)
 
 
 def _keyed(by_path, pbone, prop, size):
