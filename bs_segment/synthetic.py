@@ -22,7 +22,7 @@ from .motion import Y_UP, Joint, Motion, rest_height
 
 __all__ = ["CMU_DOFS", "SyntheticTruth", "make_synthetic_take", "make_held_pose_take", "make_squat_take",
            "make_pose_steps_take", "make_routine_take", "make_turn_take",
-           "cmu_like_motion", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library"]
+           "cmu_like_motion", "many_joints_take", "acclaim_skeleton_text", "write_acclaim", "write_synthetic_library"]
 
 #: (bone, dofs) of the CMU skeleton, in AMC order.
 CMU_DOFS = (
@@ -403,3 +403,22 @@ def write_synthetic_library(folder, *, n_takes=6, seconds=30.0, seed=0, fps=120.
         path = os.path.join(folder, f"{subject}_{k + 1:02d}.amc")
         out.append((write_acclaim(motion, path), truth))
     return out
+
+
+def many_joints_take(n_joints, seed=0, clip_seconds=(4.0, 4.0)):
+    """A generated 3-behaviour take (30 fps) whose root carries ``n_joints`` noisy copies of its
+    joints (every width the CMU layout has): a rig of thousands of bones, for the cost in joints."""
+    motion, _truth = make_synthetic_take(seed=seed, sequence=[0, 1, 2], fps=30.0, clip_seconds=clip_seconds)
+    rng = np.random.default_rng(seed)
+    src = [j for j in motion.joints if j.kind == "euler" and not j.is_root]
+    cols, joints = [motion.values[:, :6]], [j for j in motion.joints if j.is_root]
+    channels, at = list(motion.channels[:6]), 6
+    for k in range(n_joints):
+        j = src[k % len(src)]
+        block = motion.values[:, list(j.channels)] + rng.normal(0, 0.5, (motion.n_frames, len(j.channels)))
+        cols.append(block)
+        joints.append(Joint(f"j{k}", "euler", tuple(range(at, at + block.shape[1])), order=j.order))
+        channels += [f"j{k}.r{a.lower()}" for a in j.order]
+        at += block.shape[1]
+    return Motion(values=np.hstack(cols), channels=channels, joints=joints, fps=30.0, frame_start=1,
+                  source=f"{n_joints} joints")

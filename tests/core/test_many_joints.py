@@ -8,13 +8,12 @@ the pose features, joint after joint); the new code must give the same numbers t
 import numpy as np
 import pytest
 
-import bs_segment as bs
-from bs_segment import Joint, Motion
 from bs_segment.change_points import (RELATIVE_FLOOR, _median_sq_dists, _sq_dist, kernel_features,
                                       standardize)
 from bs_segment.density_peaks import DensityPeaks
 from bs_segment.features import joint_quat, pose_features
 from bs_segment.rotations import continuous_quat, rotvec_from_quat
+from bs_segment.synthetic import many_joints_take
 
 
 def _reference_standardize(X, groups=None, *, blocks=False):
@@ -100,25 +99,8 @@ def test_standardize_and_kernel_features_match_the_per_joint_code(n, n_cols, see
         assert np.abs(np.abs(phi) - np.abs(phi_r)).max() <= 1e-9   # an eigenvector's sign is free
 
 
-def _many_joints(n_joints, seed=0):
-    """A generated 3-behaviour take with ``n_joints`` noisy copies of its joints (of every width)."""
-    motion, _truth = bs.make_synthetic_take(seed=seed, sequence=[0, 1, 2], fps=30.0, clip_seconds=(4.0, 4.0))
-    rng = np.random.default_rng(seed)
-    src = [j for j in motion.joints if j.kind == "euler" and not j.is_root]
-    cols, joints = [motion.values[:, :6]], [j for j in motion.joints if j.is_root]
-    channels, at = list(motion.channels[:6]), 6
-    for k in range(n_joints):
-        j = src[k % len(src)]
-        block = motion.values[:, list(j.channels)] + rng.normal(0, 0.5, (motion.n_frames, len(j.channels)))
-        cols.append(block)
-        joints.append(Joint(f"j{k}", "euler", tuple(range(at, at + block.shape[1])), order=j.order))
-        channels += [f"j{k}.{c}" for c in range(block.shape[1])]
-        at += block.shape[1]
-    return Motion(values=np.hstack(cols), channels=channels, joints=joints, fps=30.0, frame_start=1, source="many")
-
-
 def test_pose_features_match_the_per_joint_code():
-    motion = _many_joints(150)
+    motion = many_joints_take(150)
     X, names = pose_features(motion)
     chosen = [j for j in motion.joints if not (j.kind in ("raw", "translation") or j.is_root)]
     ref = np.hstack([rotvec_from_quat(continuous_quat(joint_quat(motion, j)), shortest=False) for j in chosen])
