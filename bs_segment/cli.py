@@ -27,6 +27,12 @@ from .svg import render_svg
 __all__ = ["main"]
 
 
+def _err(text):
+    """A line on stderr, which may be closed or full (``2>&-``): never a traceback for it."""
+    from .library.progress import say
+    say(sys.stderr, text)
+
+
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
         raise _UsageError(message)
@@ -81,10 +87,9 @@ class _Progress:
         if fraction - self.last >= 0.05 or fraction >= 1.0:
             self.last = fraction
             self.shown = True
-            sys.stderr.write(f"\r[{fraction * 100:5.1f}%] {message:<24}")
+            _err(f"\r[{fraction * 100:5.1f}%] {message:<24}")
             if fraction >= 1.0:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
+                _err("\n")
 
 
 #: --fps range: a source frame rate in frames per second
@@ -272,9 +277,9 @@ def cmd_library(args):
     for take, error in res.failed:
         print(f"  failed {take}: {error}")
     if res.unwritten:
-        sys.stderr.write(f"error: {res.unwritten}: the reports written are in --out; run again once there is room\n")
+        _err(f"error: {res.unwritten}: the reports written are in --out; run again once there is room\n")
     if res.interrupted:
-        sys.stderr.write("error: interrupted: finished takes are in the index; run again to go on\n")
+        _err("error: interrupted: finished takes are in the index; run again to go on\n")
     return res.exit_status
 
 
@@ -311,6 +316,9 @@ def cmd_similar(args):
     E = np.zeros((len(lines), width))
     E[same] = [lines[k]["embedding"] for k in same]
     others = [k for k in same if lines[k]["take"] != args.take]
+    if not others:
+        _err(f"warning: no other take of skeleton {lines[i]['skeleton']} in {args.out}: "
+                         "no clip to compare with\n")
     w = csv.writer(sys.stdout, lineterminator="\n")
     w.writerow(["take", "clip", "start", "end", "seconds", "distance", "library_behavior"])
     for k, d in nearest_clips(E, i, others, top=args.top):
@@ -389,10 +397,10 @@ def main(argv=None):
             sys.stdout.flush()      # a closed pipe shows here, not at exit
         return status
     except _UsageError as exc:
-        sys.stderr.write(f"error: {exc} (try --help)\n")
+        _err(f"error: {exc} (try --help)\n")
         return 2
     except BSSegmentError as exc:
-        sys.stderr.write(f"error: {' '.join(str(exc).split())}\n")
+        _err(f"error: {' '.join(str(exc).split())}\n")
         return 2
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): no message, the shell's status for SIGPIPE
@@ -404,8 +412,8 @@ def main(argv=None):
         return 141
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        sys.stderr.write(f"error: {where}{exc.strerror or exc}\n")
+        _err(f"error: {where}{exc.strerror or exc}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("error: interrupted\n")
+        _err("error: interrupted\n")
         return 130

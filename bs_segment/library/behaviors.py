@@ -16,6 +16,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 import os
 from dataclasses import dataclass, field
 
@@ -47,11 +48,13 @@ class Vocabulary:
 
 
 def _csv_rows(path):
+    """The rows of an earlier run's table; none when it does not read as one (a field longer than
+    csv reads, a stray quote): the names it held are given again."""
     try:
         text = read_file(path, lambda fh: fh.read()).decode("utf-8")
-    except (MotionFileError, UnicodeDecodeError):
+        return list(csv.DictReader(io.StringIO(text)))
+    except (MotionFileError, UnicodeDecodeError, csv.Error):
         return []
-    return list(csv.DictReader(io.StringIO(text)))
 
 
 def previous_names(out):
@@ -86,7 +89,7 @@ def _summaries(out, entry):
                 (c["start"] + f0, c["end"] + f0) != (e["start"], e["end"]) for c, e in zip(clips, entry["clips"])):
             return None
         return block
-    except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError):
+    except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError, RecursionError):
         return None
 
 
@@ -166,13 +169,50 @@ def read_vocabulary(out):
                              "run `bs-segment library` into it first") from None
     except UnicodeDecodeError:
         raise BSSegmentError(f"{path}: not the library's vocabulary (not UTF-8)") from None
-    lines = []
+    lines, widths = [], {}
     for n, raw in enumerate(data.splitlines(), start=1):
         try:
             e = json.loads(raw)
-            if e.get("schema") != VOCABULARY_SCHEMA or not isinstance(e.get("embedding"), list):
-                raise ValueError
-        except (ValueError, AttributeError):
-            raise BSSegmentError(f"{path}: line {n} is not the library's vocabulary") from None
+        except (ValueError, RecursionError):      # RecursionError: nested deeper than json reads
+            e, why = None, "not JSON"
+        else:
+            why = _vocabulary_problem(e)
+        if not why:
+            width = widths.setdefault(e["skeleton"], len(e["embedding"]))
+            if len(e["embedding"]) != width:
+                why = f"an embedding of {len(e['embedding'])} values, its skeleton's have {width}"
+        if why:
+            raise BSSegmentError(f"{path}: line {n} is not the library's vocabulary ({why})") from None
         lines.append(e)
     return lines
+
+
+def _finite(v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:                          # an integer of hundreds of digits
+        return False
+
+
+def _vocabulary_problem(e):
+    """Why ``e`` is not a vocabulary line as the library writes it (None when it is one)."""
+    if not isinstance(e, dict) or e.get("schema") != VOCABULARY_SCHEMA:
+        return f"not a {VOCABULARY_SCHEMA} line"
+    for key in ("take", "skeleton"):
+        if not isinstance(e.get(key), str) or not e[key]:
+            return f"no {key}"
+    for key in ("clip", "start", "end"):
+        if isinstance(e.get(key), bool) or not isinstance(e.get(key), int):
+            return f"{key} {e.get(key)!r:.40}"
+    if not _finite(e.get("seconds")):
+        return f"seconds {e.get('seconds')!r:.40}"
+    if not (e.get("library_behavior") is None or isinstance(e["library_behavior"], str)):
+        return f"library_behavior {e['library_behavior']!r:.40}"
+    emb = e.get("embedding")
+    if not isinstance(emb, list) or not emb:
+        return f"embedding {emb!r:.40}"
+    if not all(_finite(v) for v in emb):
+        return "an embedding value that is not a finite number"
+    return None

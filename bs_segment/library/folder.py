@@ -58,7 +58,7 @@ def _has_schema(path, schema=INDEX_SCHEMA):
     for raw in _head(path).splitlines():
         try:
             e = json.loads(raw.decode("utf-8"))
-        except ValueError:
+        except (ValueError, RecursionError):      # RecursionError: a line nested deeper than json reads
             continue
         if isinstance(e, dict) and e.get("schema") == schema:
             return True

@@ -150,7 +150,7 @@ def read_index(path, problems=None):
             continue
         try:
             e = json.loads(raw.decode("utf-8"))
-        except ValueError:      # UnicodeDecodeError and JSONDecodeError are ValueErrors
+        except (ValueError, RecursionError):      # Unicode/JSONDecodeError; nested deeper than json reads
             problems.append((n, "not JSON"))
             continue
         why = entry_problem(e)
@@ -224,6 +224,6 @@ def previous_outcome(entry, take, library, out, retry_failed, outputs=None):
                     library["sha256"], library["asf_sha256"], library["settings"]):
                 e = dict(entry_from_report(rep, take, library), **({"outputs": made} if made else {}))
                 return None if entry_problem(e) else e
-        except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError, ZeroDivisionError):
+        except (BSSegmentError, ValueError, KeyError, TypeError, AttributeError, ZeroDivisionError, RecursionError):
             return None
     return None

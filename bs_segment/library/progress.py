@@ -4,15 +4,29 @@ from __future__ import annotations
 
 import time
 
-__all__ = ["Progress"]
+__all__ = ["Progress", "say"]
+
+
+def say(stream, text):
+    """Write and flush ``text`` on ``stream``; False when it cannot be shown (a closed or full
+    stderr, ``2>&-``, ``2>/dev/full``): what is said there never ends a run."""
+    try:
+        stream.write(text)
+        stream.flush()
+        return True
+    except (OSError, ValueError, AttributeError):
+        return False
 
 
 class Progress:
     """Takes done, failed and skipped and the time left, on ``stream`` (a line per take off a terminal)."""
 
     def __init__(self, total, stream, quiet):
-        self.total, self.stream, self.quiet = total, stream, quiet
-        self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        self.total, self.stream, self.quiet = total, stream, quiet or stream is None
+        try:
+            self.tty = bool(getattr(stream, "isatty", lambda: False)())
+        except (OSError, ValueError):
+            self.tty = False
         self.t0 = time.perf_counter()
         self.done = self.failed = self.skipped = 0
 
@@ -32,16 +46,16 @@ class Progress:
         line = (f"[{n}/{self.total}] done {self.done}, failed {self.failed}, skipped {self.skipped}, "
                 f"ETA {eta}")
         if self.tty:
-            self.stream.write("\r" + line + "\033[K" + ("\n" if n == self.total else ""))
+            text = "\r" + line + "\033[K" + ("\n" if n == self.total else "")
         elif kind != "skipped" or n == self.total:
-            what = f" {kind} {rel}" + (f": {error}" if error else "") if rel else ""
-            self.stream.write(line + what + "\n")
-        self.stream.flush()
+            text = line + (f" {kind} {rel}" + (f": {error}" if error else "") if rel else "") + "\n"
+        else:
+            return
+        self.quiet = not say(self.stream, text)      # nowhere to show it: the run goes on, quietly
 
     def end(self):
         if self.tty and not self.quiet and self.done + self.failed + self.skipped < self.total:
-            self.stream.write("\n")
-            self.stream.flush()
+            say(self.stream, "\n")
 
 
 def _clock(seconds):

@@ -19,7 +19,7 @@ from .index import (INDEX_NAME, could_keep, entry_from_report, failed_entry, pla
 from .lock import lock as _lock, unlock as _unlock
 from .memory import available_memory
 from .pool import run_pool
-from .progress import Progress
+from .progress import Progress, say
 from .stop import Interrupted, StopSignals
 from .takes import TAKE_SUFFIXES, file_sha256, find_takes
 from .worker import Task, one_line
@@ -157,11 +157,10 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
         raise
     if problems:
         shown = ", ".join(f"line {n}: {why}" for n, why in problems[:3]) + (", ..." if len(problems) > 3 else "")
-        stream.write(f"warning: {os.path.join(out, INDEX_NAME)}: {len(problems)} line"
-                     f"{'s' if len(problems) != 1 else ''} not as the library wrote {'them' if len(problems) != 1 else 'it'} "
-                     f"({shown}): dropped, {'their takes are' if len(problems) != 1 else 'its take is'} read from "
-                     f"{'their reports' if len(problems) != 1 else 'its report'} or done again\n")
-        stream.flush()
+        say(stream, f"warning: {os.path.join(out, INDEX_NAME)}: {len(problems)} line"
+                    f"{'s' if len(problems) != 1 else ''} not as the library wrote {'them' if len(problems) != 1 else 'it'} "
+                    f"({shown}): dropped, {'their takes are' if len(problems) != 1 else 'its take is'} read from "
+                    f"{'their reports' if len(problems) != 1 else 'its report'} or done again\n")
     entries = dict(previous)
     names, used = previous_names(out)
     earlier = dict(names)

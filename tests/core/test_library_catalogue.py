@@ -522,3 +522,93 @@ def test_a_stale_lock_alone_is_the_librarys_folder(case, capsys):
     _lock_only(case)
     assert _library(capsys) [0] == 0
     assert sorted(read_index(case / "out" / "index.jsonl")) == TAKES
+
+
+# -- issue 30: tracebacks left ------------------------------------------------------------------------
+
+def test_a_deeply_nested_index_line_is_a_warning_not_a_recursion_error(case, finished, capsys):
+    shutil.copytree(finished, case / "out")
+    index = case / "out" / "index.jsonl"
+    index.write_text(index.read_text() + "[" * 100000 + "\n")
+    status, out, err = _library(capsys)
+    assert status == 0
+    assert err.splitlines() == [f"warning: {case}/out/index.jsonl: 1 line not as the library wrote it (line 3: not "
+                                "JSON): dropped, its take is read from its report or done again"]
+    assert sorted(read_index(index)) == TAKES
+
+
+def test_a_behaviour_table_field_longer_than_csv_reads_is_given_again(case, finished, capsys):
+    """A behaviors.csv of the library's whose field is over csv's 131,072 characters: the rerun
+    gives the names again (from clips.csv), no _csv.Error."""
+    shutil.copytree(finished, case / "out")
+    table = case / "out" / "behaviors.csv"
+    table.write_text(table.read_text() + "x" * 200_000 + ",90,1,1,1.0,,90_01.amc,0\n")
+    status, out, err = _library(capsys)
+    assert (status, err) == (0, "")
+    assert "x" * 1000 not in table.read_text()
+    assert table.read_text() == (finished / "behaviors.csv").read_text()
+
+
+def _vocab_edit(change, n=0):
+    def edit(lines):
+        e = json.loads(lines[n])
+        change(e)
+        return lines[:n] + [json.dumps(e)] + lines[n + 1:]
+    return edit
+
+
+SIMILAR_DAMAGED = [
+    ("embedding-text", _vocab_edit(lambda e: e.update(embedding="x")), "embedding 'x'"),
+    ("embedding-one-value", _vocab_edit(lambda e: e.update(embedding=[1]), 1),
+     "an embedding of 1 values, its skeleton's have {width}"),
+    ("no-skeleton", _vocab_edit(lambda e: e.pop("skeleton")), "no skeleton"),
+    ("no-take", _vocab_edit(lambda e: e.pop("take")), "no take"),
+    ("clip-text", _vocab_edit(lambda e: e.update(clip="0")), "clip '0'"),
+    ("nested-deep", lambda lines: ["[" * 100000] + lines[1:], "not JSON"),
+    ("integer-1e400", lambda lines: [lines[0].replace('"embedding": [', '"embedding": [1' + "0" * 400 + ", ", 1)]
+     + lines[1:], "an embedding value that is not a finite number"),
+    ("embedding-nan", _vocab_edit(lambda e: e["embedding"].__setitem__(0, float("nan"))),
+     "an embedding value that is not a finite number"),
+]
+
+
+@pytest.mark.parametrize("edit, why", [c[1:] for c in SIMILAR_DAMAGED], ids=[c[0] for c in SIMILAR_DAMAGED])
+def test_similar_on_a_damaged_vocabulary_is_one_line(case, finished, capsys, folder_state, edit, why):
+    shutil.copytree(finished, case / "out")
+    vocab = case / "out" / "vocabulary.jsonl"
+    lines = vocab.read_text().splitlines()
+    width = len(json.loads(lines[0])["embedding"])
+    changed = edit(lines)
+    n = next(k for k, (a, b) in enumerate(zip(changed, lines), start=1) if a != b)
+    vocab.write_text("\n".join(changed) + "\n")
+    before = folder_state(case)
+    status = cli.main(["similar", "out", "90_02.amc", "0"])
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    assert err.splitlines() == [f"error: out/vocabulary.jsonl: line {n} is not the library's vocabulary "
+                                f"({why.format(width=width)})"]
+    assert folder_state(case) == before
+
+
+def test_similar_with_no_other_take_of_the_skeleton_says_so(case, finished, capsys):
+    shutil.copytree(finished, case / "out")
+    vocab = case / "out" / "vocabulary.jsonl"
+    vocab.write_text("".join(line + "\n" for line in vocab.read_text().splitlines()
+                             if json.loads(line)["take"] == "90_01.amc"))
+    skeleton = json.loads(vocab.read_text().splitlines()[0])["skeleton"]
+    assert cli.main(["similar", "out", "90_01.amc", "0"]) == 0
+    out, err = capsys.readouterr()
+    assert out == "take,clip,start,end,seconds,distance,library_behavior\n"
+    assert err == f"warning: no other take of skeleton {skeleton} in out: no clip to compare with\n"
+
+
+@pytest.mark.parametrize("stderr", ["closed", "/dev/full"])
+def test_the_progress_line_on_a_closed_or_full_stderr_does_not_end_the_run(source, tmp_path, stderr):
+    """``library ... 2>&-`` or ``2>/dev/full``: the progress cannot be shown; every take is still done."""
+    out = tmp_path / "out"
+    redirect = "2>&-" if stderr == "closed" else "2>/dev/full"
+    r = subprocess.run(["sh", "-c", f'exec "{sys.executable}" -m bs_segment library "{source}" --out "{out}" {redirect}'],
+                       capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.startswith(f"library {out}: 2 segmented, 0 skipped, 0 failed in ")
+    assert sorted(read_index(out / "index.jsonl")) == TAKES
