@@ -169,6 +169,8 @@ def _run(argv, out):
         raise BadInput("--assets is for --library SRC --out DIR (the asset library of a segmented library)")
     if (args.save or args.save_as) and args.dry_run:
         raise BadInput("--save and --dry-run exclude each other")
+    if args.json == "-" and (out is None or getattr(out, "closed", False)):
+        raise BadInput("--json -: standard output is closed")
     if args.blend is not None and not os.path.isfile(args.blend):
         raise BadInput(f"no such .blend file: {args.blend}")
     if args.save and not (args.blend or bpy.data.filepath):
@@ -212,8 +214,9 @@ def _run(argv, out):
             "report": _py(outcome.report),
         })
         if not args.quiet:
-            print(f"{obj.name} ({outcome.source.action.name}): {outcome.message()}: "
-                  f"{outcome.summary['behavior_string']}", file=out)
+            # with --json - the summaries go to stderr: stdout carries the report alone
+            _tell(sys.stderr if args.json == "-" else out,
+                  f"{obj.name} ({outcome.source.action.name}): {outcome.message()}: {outcome.summary['behavior_string']}")
 
     # The report waits, fully written beside its target, until the .blend is saved.
     pending = None
@@ -225,7 +228,7 @@ def _run(argv, out):
             "armatures": entries,
         })
         if args.json == "-":
-            out.write(text)
+            _write_stdout(out, text)        # before the save: a report that cannot go out saves nothing
         else:
             try:
                 pending = output_files.prepare(args.json, text, inputs=_inputs(args), label="--json")
@@ -244,6 +247,41 @@ def _run(argv, out):
     return 0
 
 
+class _ReaderGone(Exception):
+    """The reader of standard output went away (``| head``): exit 141, as SIGPIPE, quietly."""
+
+
+def _tell(stream, line):
+    """A summary line; one that cannot be shown (a closed or full stream) does not end the run."""
+    try:
+        print(line, file=stream, flush=True)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _write_stdout(out, text):
+    try:
+        out.write(text)
+        out.flush()
+    except BrokenPipeError:
+        _silence(out)
+        raise _ReaderGone() from None
+    except (OSError, ValueError) as exc:
+        _silence(out)
+        raise BadInput(f"--json -: cannot be written ({getattr(exc, 'strerror', None) or exc})") from None
+
+
+def _silence(out):
+    """Point ``out``'s file at /dev/null: what is still buffered for it (and Python's flush at exit)
+    goes nowhere, instead of a second error on stderr."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, out.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def _save(bpy, args):
     """--save-as / --save: a copy under a temporary name beside the target, read back, then renamed
     over it (:func:`.blend_file.save_blend`: a full disk never leaves a broken .blend); --save keeps
@@ -260,13 +298,15 @@ def _check_numbers(args):
     import math
     if args.import_step < 1:
         raise BadInput(f"--import-step must be a whole number of frames >= 1, got {args.import_step}")
-    if not (math.isfinite(args.import_scale) and 0 < args.import_scale <= 1e6):
-        raise BadInput(f"--import-scale must be a finite multiplier in (0, 1e6], got {args.import_scale:g}")
+    from .import_acclaim import SCALE_RANGE
+    if not (math.isfinite(args.import_scale) and SCALE_RANGE[0] <= args.import_scale <= SCALE_RANGE[1]):
+        raise BadInput(f"--import-scale must be a finite multiplier from {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, "
+                       f"got {args.import_scale:g}")
 
 
 def run_batch(argv, *, out=None, err=None):
     """Run the batch command; returns the exit status (0, 1 or 2)."""
-    out = out or sys.stdout
+    out = sys.stdout if out is None else out
     err = err or sys.stderr
     argv = list(argv)
     if any(a in ("-h", "--help") for a in argv):
@@ -274,6 +314,8 @@ def run_batch(argv, *, out=None, err=None):
         return 0
     try:
         return _run(argv, out)
+    except _ReaderGone:
+        return 141
     except BadInput as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=err)
         return 2

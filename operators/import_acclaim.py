@@ -59,6 +59,9 @@ ASF_TO_BLENDER = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 ROTATION_MODES = ("XYZ", "QUATERNION")
 ROOT_BONE_LENGTH_M = 0.1
 MIN_BONE_LENGTH_M = 1e-3
+#: The multipliers on real size the importer takes: below 1e-4 Blender's float32 bones (a
+#: 0.1 mm rig) no longer hold the rest frames the skeleton designs.
+SCALE_RANGE = (1e-4, 1e6)
 
 
 class ImportStats:
@@ -380,8 +383,8 @@ def import_asf_amc(context, asf_path, amc_path=None, *, scale=1.0, step=1, start
     """
     t0 = time.perf_counter()
     context = context or bpy.context
-    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
-        raise ParameterError(f"scale must be a positive number, got {scale!r}")
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and SCALE_RANGE[0] <= scale <= SCALE_RANGE[1]):
+        raise ParameterError(f"scale must be a multiplier from {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, got {scale!r}")
     if int(step) != step or step < 1:
         raise ParameterError(f"frame step must be a whole number >= 1, got {step!r}")
     step = int(step)
@@ -540,7 +543,7 @@ class BSSEG_OT_import_acclaim(bpy.types.Operator, ImportHelper):
         description="ASF file for the motion; empty: the .asf selected with it, "
                     "or <subject>.asf beside the .amc (86.asf for 86_01.amc)")
     scale: FloatProperty(
-        name="Scale", default=1.0, min=1e-6, soft_min=0.001, soft_max=100.0,
+        name="Scale", default=1.0, min=SCALE_RANGE[0], max=SCALE_RANGE[1], soft_min=0.001, soft_max=100.0,
         description="Multiplier on real size: 1.0 imports in metres (ASF units converted "
                     "with the file's :units length)")
     frame_step: IntProperty(

@@ -415,9 +415,8 @@ BATCH = [
      "--save {folder}/scene.blend is read-only: refusing to replace it"),
     ("save-as-directory", ["--save-as", "sub"], lambda f: (f / "sub").mkdir(), "--save-as sub is a directory: give a file name"),
     ("import-step-0", ["--import-step", "0"], None, "--import-step must be a whole number of frames >= 1, got 0"),
-    ("import-scale-inf", ["--import-scale", "inf"], None, "--import-scale must be a finite multiplier in (0, 1e6], got inf"),
-    ("import-scale-negative", ["--import-scale", "-1"], None,
-     "--import-scale must be a finite multiplier in (0, 1e6], got -1"),
+    *[(f"import-scale-{v}", ["--import-scale", v], None,
+       f"--import-scale must be a finite multiplier from 0.0001 to 1e+06, got {v}") for v in ("inf", "-1", "1e-300", "1e+30")],
     ("analysis-fps-half", ["--analysis-fps", "0.5", "--json", "r.json", "--save"], None,
      "Rig: analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
     ("analysis-fps-inf", ["--analysis-fps", "inf", "--json", "r.json"], None,
@@ -670,3 +669,29 @@ def test_an_assets_rerun_keeps_the_catalogues_the_user_added(fresh, ext, asset_s
     assert ext.operators.batch.run_batch(args + ["--retry-failed"], out=io.StringIO(), err=io.StringIO()) == 0
     lines = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
     assert lines == [mine] + ours
+
+
+@pytest.mark.parametrize("stdout", ["closed", "/dev/full", "reader-gone"])
+def test_batch_json_to_a_closed_or_full_stdout_saves_nothing(bpy, blend_folder, folder_state, stdout):
+    """Issue 30: ``--json -`` with standard output closed, full, or its reader gone (``| head``): a
+    traceback and "internal error" before. Now one line (exit 2), or quiet 141 for the reader gone
+    (the shell's status for SIGPIPE), and the .blend is not saved: the outputs go together."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    before = folder_state(blend_folder)
+    script = os.path.join(REPO, "scripts", "bs_segment_blender.py")
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(blend_folder.parent / "user"))
+    redirect = {"closed": ">&-", "/dev/full": ">/dev/full", "reader-gone": ""}[stdout]
+    proc = subprocess.Popen(["sh", "-c", f'exec "{sys.executable}" "{script}" scene.blend --json - --save -q {redirect}'],
+                            cwd=blend_folder, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()                                 # for "reader-gone": the reader leaves at once
+    err = proc.stderr.read()
+    status = proc.wait(timeout=300)
+    lines = [line for line in err.splitlines() if not line.startswith(("Read blend:", "Info:"))]
+    if stdout == "reader-gone":
+        assert (status, lines) == (141, [])
+    else:
+        why = "standard output is closed" if stdout == "closed" else "cannot be written (No space left on device)"
+        assert (status, lines) == (2, [f"bs_segment: error: --json -: {why}"])
+    assert folder_state(blend_folder) == before
