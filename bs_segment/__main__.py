@@ -4,7 +4,7 @@ import signal
 import sys
 
 
-def main():
+def _main():
     """The command line (:func:`bs_segment.cli.main`); a Ctrl-C while its modules load is the same
     ``error: interrupted`` and status 130 as one during the work (numpy turns a Ctrl-C inside its
     C import into an ImportError: the handler here remembers it)."""
@@ -21,8 +21,8 @@ def main():
         from .cli import main as cli_main
     except KeyboardInterrupt:
         interrupted.append(signal.SIGINT)
-    except ImportError:
-        if not interrupted:
+    except Exception:       # noqa: BLE001 - what a Ctrl-C inside an import becomes (numpy: ImportError;
+        if not interrupted:  # a class being made: RuntimeError from __set_name__)
             raise
     finally:
         if old is signal.default_int_handler:
@@ -31,6 +31,18 @@ def main():
         sys.stderr.write("error: interrupted\n")
         return 130
     return cli_main()
+
+
+def main():
+    """:func:`_main`, and a Ctrl-C dispatched in the instant the handlers change hands (after the
+    modules loaded, before the command's own handling): the same line and 130."""
+    try:
+        return _main()
+    except KeyboardInterrupt:
+        from . import cli
+        if not cli.said_interrupted:
+            sys.stderr.write("error: interrupted\n")
+        return 130
 
 
 if __name__ == "__main__":

@@ -26,6 +26,9 @@ from .svg import render_svg
 
 __all__ = ["main"]
 
+#: Whether :func:`main` said "interrupted" (``__main__`` says it for a Ctrl-C that came after).
+said_interrupted = False
+
 
 def _err(text):
     """A line on stderr, which may be closed or full (``2>&-``): never a traceback for it."""
@@ -387,8 +390,8 @@ def build_parser():
 
 
 def main(argv=None):
-    parser = build_parser()
     try:
+        parser = build_parser()         # argparse's gettext import: a Ctrl-C here too is the clean line
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
             raise _UsageError("choose a command: segment, evaluate, library, similar or demo")
@@ -415,5 +418,7 @@ def main(argv=None):
         _err(f"error: {where}{exc.strerror or exc}\n")
         return 2
     except KeyboardInterrupt:
+        global said_interrupted
+        said_interrupted = True
         _err("error: interrupted\n")
         return 130

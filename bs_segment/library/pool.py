@@ -77,8 +77,28 @@ def _context():
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
         ctx.set_forkserver_preload([f"{__package__}.forkserver_quiet", segment_task.__module__])
+        _start_forkserver()
         return ctx
     return mp.get_context("spawn")
+
+
+def _start_forkserver():
+    """Start the fork server with Ctrl-C blocked (the mask a process inherits through its exec):
+    a Ctrl-C at the terminal reaches every process of the group, and one that came while the
+    server still imported its modules ended it with a KeyboardInterrupt, then the runner with an
+    EOFError. The server and the workers it forks never act on Ctrl-C (the runner decides what
+    it stops); here it stays pending and is delivered to the runner once the server runs."""
+    from multiprocessing import forkserver, resource_tracker
+
+    if not hasattr(signal, "pthread_sigmask"):
+        forkserver.ensure_running()
+        return
+    resource_tracker.ensure_running()       # first: its own start unblocks Ctrl-C on the way out
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        forkserver.ensure_running()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def run_pool(tasks, on_result, check, jobs, budget, params):

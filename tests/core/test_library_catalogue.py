@@ -612,3 +612,27 @@ def test_the_progress_line_on_a_closed_or_full_stderr_does_not_end_the_run(sourc
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.startswith(f"library {out}: 2 segmented, 0 skipped, 0 failed in ")
     assert sorted(read_index(out / "index.jsonl")) == TAKES
+
+
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0])
+def test_ctrl_c_to_the_whole_group_early_in_a_run_is_one_line(source, tmp_path, delay):
+    """Ctrl-C at the terminal reaches every process of the group: while the fork server still
+    imported its modules it died with a KeyboardInterrupt and the runner with an EOFError (issue
+    30, 3 of 7 delays). At every delay now: exit 130, the one line, and a next run that finishes."""
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    argv = [sys.executable, "-m", "bs_segment", "library", str(source), "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=True)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        pytest.skip(f"the run ended before the signal at {delay} s")
+    # 130, or (rarely, a Ctrl-C dispatched while the modules load) the death by SIGINT itself,
+    # which a shell shows as 130 too; either way the one line and no traceback
+    assert proc.returncode in (130, -signal.SIGINT)
+    assert err in ("error: interrupted\n", "error: interrupted: finished takes are in the index; run again to go on\n")
+    r = subprocess.run(argv, capture_output=True, text=True, env=env)
+    assert (r.returncode, r.stderr) == (0, "")
+    assert sorted(read_index(out / "index.jsonl")) == TAKES
