@@ -13,7 +13,9 @@ this process, one take after another; each report holds its clips' summaries, so
 behaviours (``behaviors.csv``) are grouped once every take is done, as on the command line.
 """
 
+import contextlib
 import os
+import tempfile
 
 from ..bs_segment import output_files
 from ..bs_segment.errors import BSSegmentError
@@ -58,15 +60,46 @@ def _import_take(bpy, task, args):
             raise BSSegmentError(f"{task.path}: no skeleton found beside it (give --asf)")
         return import_asf_amc(bpy.context, asf, task.path, scale=args.import_scale, step=args.import_step,
                               rotation_mode=args.import_rotation)
+    # the core's reader first: one reader's rules for both paths (a NaN, a Frame Time of 0, a short
+    # row, more Frames: than rows are refused with the file and line, never taken by Blender's importer
+    # as "ok" nor ended in its traceback)
+    from ..bs_segment.io.bvh import read_bvh
+    read_bvh(task.path)
     if not _bvh_importer(bpy):
         raise BSSegmentError(f"{task.path}: Blender's BVH importer (the io_anim_bvh add-on) is not available")
     before = set(bpy.data.objects)
-    result = bpy.ops.import_anim.bvh(filepath=task.path, global_scale=args.import_scale,
-                                     rotate_mode='NATIVE', update_scene_fps=True, update_scene_duration=True)
+    with _without_bom(task.path) as path:
+        result = bpy.ops.import_anim.bvh(filepath=path, global_scale=args.import_scale,
+                                         rotate_mode='NATIVE', update_scene_fps=True, update_scene_duration=True)
     new = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
     if 'FINISHED' not in result or not new:
         raise BSSegmentError(f"{task.path}: Blender's BVH importer made no armature")
     return new[0]
+
+
+@contextlib.contextmanager
+def _without_bom(path):
+    """``path``, or, when it starts with a UTF-8 byte-order mark (which the core's reader reads and
+    Blender's importer calls "not a BVH file"), a copy without it in a temporary folder (never in
+    --out, never beside the take), under the same name: the armature is named after the file."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    if not data.startswith(b"\xef\xbb\xbf"):
+        yield path
+        return
+    with tempfile.TemporaryDirectory(prefix="bs_segment-bvh-") as folder:
+        copy = os.path.join(folder, os.path.basename(path))
+        with open(copy, "wb") as fh:
+            fh.write(data[3:])
+        yield copy
+
+
+def _importer_error(text):
+    """The reason of an importer's error: Blender flattens its Python traceback into the operator's
+    error; the last line (``Exception: This is not a BVH file``) says it."""
+    lines = [line.strip() for line in text.splitlines() if line.strip() and not line.strip().startswith("Location:")]
+    last = lines[-1] if lines else text.strip()
+    return last.removeprefix("Error: ")
 
 
 def _bvh_importer(bpy):
@@ -114,7 +147,7 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
     except (SegmentFailed, BSSegmentError) as exc:
         return "failed", " ".join(str(exc).split())
     except RuntimeError as exc:   # an operator's error (Blender's importers report through it)
-        return "failed", f"{task.path}: {' '.join(str(exc).split())}"
+        return "failed", f"{task.path}: Blender's importer: {_importer_error(str(exc))}"
     except Exception as exc:  # noqa: BLE001 - any failure of one take is recorded, the run goes on
         return "failed", one_line(exc)
     finally:

@@ -200,7 +200,7 @@ def lines_of(path, data):
     """:func:`read_lines` of ``data``, the bytes read of ``path`` (a reader that has them
     already reads no second time)."""
     p = os.fspath(path)
-    text = data.decode("utf-8", errors="replace")
+    text = data.decode("utf-8-sig", errors="replace")      # a leading byte-order mark is no text
     del data
     if not text.strip():
         raise MotionFileError(p, "empty file")

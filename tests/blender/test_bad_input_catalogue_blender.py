@@ -695,3 +695,66 @@ def test_batch_json_to_a_closed_or_full_stdout_saves_nothing(bpy, blend_folder, 
         why = "standard output is closed" if stdout == "closed" else "cannot be written (No space left on device)"
         assert (status, lines) == (2, [f"bs_segment: error: --json -: {why}"])
     assert folder_state(blend_folder) == before
+
+
+def _hostile_bvhs(src):
+    """A good generated BVH take and every hostile variant of it the issue tried (``name: bytes``)."""
+    from bs_segment.synthetic import make_synthetic_take
+    from test_library_blender import write_bvh
+    motion, _ = make_synthetic_take(seed=30, sequence=[0, 1], fps=60.0)
+    write_bvh(src / "good.bvh", motion)
+    good = (src / "good.bvh").read_text()
+    head, body = good.split("MOTION\n")
+    rows = body.splitlines()[2:]
+    n = len(rows)
+
+    def motion_text(frames, frame_time, rs=rows):
+        return head + f"MOTION\nFrames: {frames}\nFrame Time: {frame_time}\n" + "\n".join(rs) + "\n"
+
+    def row_with(value):
+        return rows[:5] + [rows[5].replace(rows[5].split()[7], value, 1)] + rows[6:]
+    cases = {"empty": "", "frames-0": motion_text(0, 0.0166667), "frames-negative": motion_text(-5, 0.0166667),
+             "frames-1e12": motion_text("1e12", 0.0166667), "frames-twice-the-rows": motion_text(2 * n, 0.0166667),
+             "bad-channel": good.replace("Xrotation", "Qrotation", 1), "frame-time-nan": motion_text(n, "nan"),
+             "frame-time-inf": motion_text(n, "inf"), "frame-time-1e-300": motion_text(n, "1e-300"),
+             "frame-time-0": motion_text(n, 0), "no-motion": head, "trailing-text": good + "not a row\n",
+             "short-row": motion_text(n, 0.0166667, rows[:5] + [rows[5].rsplit(" ", 1)[0]] + rows[6:]),
+             "value-nan": motion_text(n, 0.0166667, row_with("nan")),
+             "value-inf": motion_text(n, 0.0166667, row_with("inf")),
+             "value-1e400": motion_text(n, 0.0166667, row_with("1e400"))}
+    for name, text in cases.items():
+        (src / f"{name}.bvh").write_text(text)
+    (src / "bom.bvh").write_bytes(b"\xef\xbb\xbf" + good.encode())
+    (src / "latin-1.bvh").write_bytes(good.replace("JOINT lhipjoint", "JOINT lhipjoint\u00e9", 1).encode("latin-1"))
+    return sorted(cases), ["bom", "good", "latin-1"]
+
+
+def test_library_over_hostile_bvhs_fails_each_with_the_cores_line(bpy, tmp_path, folder_state):
+    """Issue 30: 14 of 31 hostile BVHs failed with Blender's importer traceback in the index (26 on
+    stderr), and BVHs the core refuses (NaN, Frame Time 0, more Frames: than rows) were "ok". Now
+    the core's reader decides for both paths: each bad file is its failed line, the core's own
+    message; a BOM or latin-1 file is read; no traceback anywhere."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    from bs_segment.errors import MotionFileError
+    from bs_segment.io.bvh import read_bvh
+    from bs_segment.library import read_index
+    src, out = tmp_path / "src", tmp_path / "out"
+    src.mkdir()
+    bad, good = _hostile_bvhs(src)
+    before = folder_state(src)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
+                        "--out", str(out), "-q"], capture_output=True, text=True, env=env, cwd=str(tmp_path), timeout=900)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    index = read_index(out / "index.jsonl")
+    assert sorted(index) == sorted(f"{n}.bvh" for n in bad + good)
+    for name in bad:
+        with pytest.raises(MotionFileError) as core:
+            read_bvh(src / f"{name}.bvh")
+        assert (index[f"{name}.bvh"]["status"], index[f"{name}.bvh"]["error"]) == ("failed", str(core.value)), name
+    for name in good:
+        assert index[f"{name}.bvh"]["status"] == "ok" and (out / f"{name}.blend").is_file(), name
+    assert folder_state(src) == before

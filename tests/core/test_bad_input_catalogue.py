@@ -519,3 +519,13 @@ def test_ctrl_c_while_the_modules_load_is_one_line(tmp_path, delay):
     if proc.returncode == 0:
         pytest.skip(f"the run ended before the signal at {delay} s")
     assert (proc.returncode, err) == (130, "error: interrupted\n")
+
+
+def test_a_utf8_byte_order_mark_is_read_not_refused(tmp_path):
+    """Issue 30: a BVH saved with a byte-order mark (Windows editors) was refused at its first
+    line; it reads as the same file without it (so do the other text readers)."""
+    from bs_segment.io.bvh import read_bvh
+    (tmp_path / "plain.bvh").write_text(BVH)
+    (tmp_path / "bom.bvh").write_bytes(b"\xef\xbb\xbf" + BVH.encode())
+    a, b = read_bvh(tmp_path / "plain.bvh"), read_bvh(tmp_path / "bom.bvh")
+    assert np.array_equal(a.values, b.values) and a.channels == b.channels and a.fps == b.fps
