@@ -162,6 +162,8 @@ def _guess_trial(source):
 def cmd_segment(args):
     if args.json == "-" and sys.stdout is None:
         raise BSSegmentError("--json -: standard output is closed")
+    if args.svg == "-":
+        raise BSSegmentError("--svg -: a picture is written to a file, not to standard output: give a file name")
     inputs = _inputs(args)
     check_outputs({"--json": args.json, "--svg": args.svg}, inputs=inputs)
     t0 = time.perf_counter()
@@ -242,6 +244,8 @@ def cmd_evaluate(args):
 def cmd_demo(args):
     from .synthetic import make_synthetic_take
 
+    if args.svg == "-":
+        raise BSSegmentError("--svg -: a picture is written to a file, not to standard output: give a file name")
     check_outputs({"--svg": args.svg})
     motion, truth = make_synthetic_take(seed=args.seed, sequence=[0, 1, 2, 0, 3, 1])
     print(f"synthetic take (seed {args.seed}): {motion.n_frames} frames at {motion.fps:g} fps, "
@@ -270,6 +274,8 @@ def cmd_library(args):
 
     if args.dask is not None and not args.dask.strip():
         raise _UsageError("--dask needs a scheduler address or 'local'")
+    if not args.out.strip():
+        raise _UsageError("--out '' names no folder: give one (. for the current folder)")
     res = run_library(args.sources, args.out, asf=args.asf, fps=args.fps, preset=args.preset,
                       overrides=_overrides(args), jobs=args.jobs,
                       max_memory=parse_size(args.max_memory) if args.max_memory is not None else None,

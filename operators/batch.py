@@ -172,7 +172,14 @@ def _run(argv, out):
     if args.json == "-" and (out is None or getattr(out, "closed", False)):
         raise BadInput("--json -: standard output is closed")
     if args.blend is not None and not os.path.isfile(args.blend):
-        raise BadInput(f"no such .blend file: {args.blend}")
+        from ..bs_segment.errors import MotionFileError
+        from ..bs_segment.io._text import check_regular
+        try:
+            check_regular(args.blend)
+        except MotionFileError as exc:
+            if exc.reason == "no such file":
+                raise BadInput(f"no such .blend file: {args.blend}") from None
+            raise BadInput(str(exc)) from None
     if args.save and not (args.blend or bpy.data.filepath):
         raise BadInput("--save needs a .blend file (give one, or use --save-as)")
     try:

@@ -671,9 +671,9 @@ def resolve_files(paths, asf=None):
         asfs = [asf]
     if len(asfs) > 1:
         raise ParameterError(f"{len(asfs)} skeletons selected: select one .asf with its .amc files")
+    from ..bs_segment.io._text import check_regular
     for p in asfs + amcs:
-        if not os.path.isfile(p):
-            raise MotionFileError(p, "no such file")
+        check_regular(p)            # missing, a FIFO, a folder, a device: said as what it is
     if not amcs:
         return [(asfs[0], None)]
     jobs = []

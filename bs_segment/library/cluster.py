@@ -32,10 +32,15 @@ class DaskClient:
                                         silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
         else:
+            import time
+            t0 = time.monotonic()
             try:
                 self.client = Client(address, timeout=f"{timeout:g}s")
             except Exception as exc:  # noqa: BLE001 - an address, a protocol or a connector that fails: one line
-                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler within {timeout:g} s "
+                # refused at once (a scheme no connector knows): not "within the timeout", which did not pass
+                waited = time.monotonic() - t0 >= 0.9 * timeout
+                when = f"within {timeout:g} s" if waited else "(refused at once, before the timeout)"
+                raise BSSegmentError(f"--dask {address}: cannot reach the scheduler {when} "
                                      f"({one_line(exc)})") from None
 
     def close(self):

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from ..errors import BSSegmentError
 from ..io._text import read_file
+from .lock import LOCK_NAME
 
 __all__ = ["TAKE_SUFFIXES", "Take", "find_takes", "file_sha256"]
 
@@ -44,8 +45,11 @@ def find_takes(sources, *, asf=None, exclude=None, suffixes=TAKE_SUFFIXES):
         tops.append(p if os.path.isdir(p) else os.path.dirname(p))
         if os.path.isdir(p):
             for folder, dirs, names in os.walk(p):
+                # another library's output folder (it holds the lock a run leaves) holds no take:
+                # its clips.csv and behaviors.csv would be read as array takes
                 dirs[:] = sorted(d for d in dirs if not d.startswith(".")
-                                 and os.path.realpath(os.path.join(folder, d)) != exclude)
+                                 and os.path.realpath(os.path.join(folder, d)) != exclude
+                                 and not os.path.isfile(os.path.join(folder, d, LOCK_NAME)))
                 files += [os.path.join(folder, n) for n in sorted(names)
                           if not n.startswith(".") and n.lower().endswith(suffixes)]
         elif os.path.isfile(p):

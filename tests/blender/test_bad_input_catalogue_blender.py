@@ -758,3 +758,19 @@ def test_library_over_hostile_bvhs_fails_each_with_the_cores_line(bpy, tmp_path,
     for name in good:
         assert index[f"{name}.bvh"]["status"] == "ok" and (out / f"{name}.blend").is_file(), name
     assert folder_state(src) == before
+
+
+
+@pytest.mark.parametrize("where", ["blend", "import"])
+def test_batch_a_fifo_is_said_as_a_fifo(ext, tmp_path, monkeypatch, folder_state, where):
+    """Issue 30: a FIFO given as the .blend file or in --import was "no such file"."""
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo(tmp_path / "pipe.blend" if where == "blend" else tmp_path / "pipe_01.amc")
+    (tmp_path / "pipe.asf").write_text(_ASF)
+    before = folder_state(tmp_path)
+    err = io.StringIO()
+    argv = ["pipe.blend"] if where == "blend" else ["--import", "pipe_01.amc", "--dry-run"]
+    assert ext.operators.batch.run_batch(argv, out=io.StringIO(), err=err) == 2
+    name = "pipe.blend" if where == "blend" else f"{tmp_path}/pipe_01.amc"
+    assert err.getvalue() == f"bs_segment: error: {name}: is a FIFO, not a regular file\n"
+    assert folder_state(tmp_path) == before

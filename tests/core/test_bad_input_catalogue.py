@@ -225,6 +225,11 @@ CASES = [
      ["segment", "t_01.amc"], "{folder}/t.asf:6: :units length must be a positive number, got 0"),
     ("asf-bone-length-negative", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length -5"))),
      ["segment", "t_01.amc"], "{folder}/t.asf:18: bone length must be 0 or more, got -5"),
+    # issue 30: a picture is a file
+    ("svg-is-stdout", _take, ["segment", "take.csv", "--fps", "30", "--svg", "-"],
+     "--svg -: a picture is written to a file, not to standard output: give a file name"),
+    ("demo-svg-is-stdout", None, ["demo", "--svg", "-"],
+     "--svg -: a picture is written to a file, not to standard output: give a file name"),
     # already handled before issue 12
     ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
     ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],

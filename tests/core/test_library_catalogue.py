@@ -348,7 +348,8 @@ def test_a_cluster_that_cannot_be_reached_is_one_line_within_the_timeout(case, c
     status, out, err = _library(capsys, *args)
     shown = timeout or "10"
     assert (status, out) == (2, "")
-    assert err == (f"error: --dask ucx://1.2.3.4:1: cannot reach the scheduler within {shown} s "
+    # refused at once (issue 30: it said "within 10 s" after 0.6 s)
+    assert err == ("error: --dask ucx://1.2.3.4:1: cannot reach the scheduler (refused at once, before the timeout) "
                    "(RuntimeError: ucx is not installed: cannot make a connector)\n")
     assert fake_dask.seen == [("ucx://1.2.3.4:1", f"{shown}s")]
     assert folder_state(case) == before
@@ -636,3 +637,23 @@ def test_ctrl_c_to_the_whole_group_early_in_a_run_is_one_line(source, tmp_path, 
     r = subprocess.run(argv, capture_output=True, text=True, env=env)
     assert (r.returncode, r.stderr) == (0, "")
     assert sorted(read_index(out / "index.jsonl")) == TAKES
+
+
+def test_an_empty_out_is_refused_not_the_current_folder(case, capsys, folder_state):
+    before = folder_state(case)
+    status = cli.main(["library", "lib", "--out", "", "--quiet"])
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    assert err == "error: --out '' names no folder: give one (. for the current folder) (try --help)\n"
+    assert folder_state(case) == before
+
+
+def test_an_output_folder_inside_the_sources_holds_no_take_for_later_runs(case, capsys):
+    """``library lib --out lib/out``, then ``library lib --out other``: lib/out's clips.csv and
+    behaviors.csv were read as array takes and failed; another library's output folder is skipped."""
+    assert cli.main(["library", "lib", "--out", "lib/out", "--quiet"]) == 0
+    capsys.readouterr()
+    assert cli.main(["library", "lib", "--out", "other", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "2 segmented, 0 skipped, 0 failed" in out
+    assert sorted(read_index(case / "other" / "index.jsonl")) == TAKES
