@@ -73,6 +73,10 @@ class PRResult:
         return self.tp / self.n_true if self.n_true else 1.0
 
 
+#: The last frame a ground-truth window may name (a day at 10,000 fps).
+MAX_FRAME = 864_000_000
+
+
 def read_ground_truth(path):
     """Read a ground-truth file; returns ``{"86 01": Trial, ...}`` in file order."""
     trials = {}
@@ -104,6 +108,13 @@ def read_ground_truth(path):
             a, b, c = (int(t) for t in tok[1:])
         except ValueError:
             raise MotionFileError(path, f"frames must be whole numbers in {raw.strip()!r}", lineno) from None
+        if min(a, b, c) < 0:
+            raise MotionFileError(path, f"frames must be 0 or more in {raw.strip()!r}", lineno)
+        if max(a, b, c) > MAX_FRAME:
+            raise MotionFileError(path, f"frame {max(a, b, c)} is past any take (at most {MAX_FRAME}) in "
+                                        f"{raw.strip()!r}", lineno)
+        if a > c:
+            raise MotionFileError(path, f"the window ends before it starts ({a} > {c}) in {raw.strip()!r}", lineno)
         rows.append((tok[0], a, b, c))
     close()
     if not trials:

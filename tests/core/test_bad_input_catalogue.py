@@ -230,6 +230,13 @@ CASES = [
      "--svg -: a picture is written to a file, not to standard output: give a file name"),
     ("demo-svg-is-stdout", None, ["demo", "--svg", "-"],
      "--svg -: a picture is written to a file, not to standard output: give a file name"),
+    # issue 30: ground-truth windows no take has
+    *[(f"ground-truth-window-{k}", _both(_take, _write("gt.txt", f"86 01\nwalk {w}\nend 179 179 179\n")),
+       ["evaluate", "take.csv", "--fps", "30", "--ground-truth", "gt.txt"], f"gt.txt:2: {why} in 'walk {w}'")
+      for k, w, why in (("reversed", "90 60 30", "the window ends before it starts (90 > 30)"),
+                        ("negative", "-5 0 5", "frames must be 0 or more"),
+                        ("1e23", "50 60 100000000000000000000000",
+                         "frame 100000000000000000000000 is past any take (at most 864000000)"))],
     # already handled before issue 12
     ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
     ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],
