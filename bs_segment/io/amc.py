@@ -18,7 +18,7 @@ import warnings
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
-from ..motion import Y_UP, Joint, Motion, check_fps, rest_height
+from ..motion import MAX_ABS_VALUE, Y_UP, Joint, Motion, check_fps, rest_height
 from . import _text
 from ._text import _read_bounded, is_number, lines_of, read_file
 from .asf import Skeleton, read_asf
@@ -234,8 +234,8 @@ def _numbers(body, order, per_frame):
             numbers = np.fromstring(text.decode("ascii"), sep=" ")
         except (ValueError, DeprecationWarning):
             return None
-    if numbers.size != n * (int(per_frame.sum()) - len(order)) or not np.isfinite(numbers).all():
-        return None
+    if numbers.size != n * (int(per_frame.sum()) - len(order)) or not (np.abs(numbers) <= MAX_ABS_VALUE).all():
+        return None                     # a NaN, an infinity or a value too large: the line reader says where
     return numbers.reshape(n, -1)
 
 
@@ -313,9 +313,12 @@ def _read_lines(path, lines, layout, radians, skel):
         except ValueError:
             bad = next(t for t in tokens[1:] if not is_number(t))
             raise MotionFileError(path, f"bone {bone!r}: {bad!r} is not a number", lineno) from None
-        if not all(math.isfinite(v) for v in vals):
-            bad = next(t for t, v in zip(tokens[1:], vals) if not math.isfinite(v))
-            raise MotionFileError(path, f"bone {bone!r}: {bad!r} is not a finite number", lineno)
+        if not all(-MAX_ABS_VALUE <= v <= MAX_ABS_VALUE for v in vals):       # NaN fails it too
+            bad = next(t for t, v in zip(tokens[1:], vals) if not math.isfinite(v) or abs(v) > MAX_ABS_VALUE)
+            if not math.isfinite(float(bad)):
+                raise MotionFileError(path, f"bone {bone!r}: {bad!r} is not a finite number", lineno)
+            raise MotionFileError(path, f"bone {bone!r}: {bad} is too large to compare (at most {MAX_ABS_VALUE:g}): "
+                                        "rescale the data", lineno)
         if layout is None:
             if any(b == bone for b, _ in first_layout):
                 raise MotionFileError(path, f"bone {bone!r} appears twice in frame {frame_numbers[-1]}", lineno)

@@ -17,6 +17,9 @@ import numpy as np
 from ..errors import MotionFileError
 from ._text import read_lines
 
+#: The longest bone an ASF file may give, in its own length units (a kilometre-long bone is a typo).
+MAX_BONE_LENGTH = 1e6
+
 __all__ = ["Bone", "Skeleton", "read_asf", "DOF_NAMES"]
 
 DOF_NAMES = ("tx", "ty", "tz", "rx", "ry", "rz", "l")
@@ -189,6 +192,9 @@ def read_asf(path) -> Skeleton:
                 current.length = _floats(path, lineno, tokens[1:], 1)[0]
                 if current.length < 0:
                     raise MotionFileError(path, f"bone length must be 0 or more, got {tokens[1]}", lineno)
+                if current.length > MAX_BONE_LENGTH:     # 1e308: the importer's rest frames do not converge
+                    raise MotionFileError(path, f"bone length must be at most {MAX_BONE_LENGTH:g}, got {tokens[1]}",
+                                          lineno)
             elif head == "axis":
                 if len(tokens) != 5:
                     raise MotionFileError(path, "axis needs three angles and an order", lineno)

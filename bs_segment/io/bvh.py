@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from ..errors import MotionError, MotionFileError
-from ..motion import Y_UP, Joint, Motion, check_fps, rest_height
+from ..motion import MAX_ABS_VALUE, Y_UP, Joint, Motion, check_fps, rest_height
 from ._text import read_lines
 
 __all__ = ["read_bvh", "BvhJoint"]
@@ -156,8 +156,11 @@ def read_bvh(path) -> Motion:
             raise MotionFileError(path, "frame row holds text where numbers belong", lineno) from None
         if len(vals) != n_ch:
             raise MotionFileError(path, f"frame row has {len(vals)} values, expected {n_ch}", lineno)
-        if not all(math.isfinite(v) for v in vals):
-            raise MotionFileError(path, "frame row holds a NaN or infinite value", lineno)
+        if not all(-MAX_ABS_VALUE <= v <= MAX_ABS_VALUE for v in vals):       # NaN fails it too
+            if not all(math.isfinite(v) for v in vals):
+                raise MotionFileError(path, "frame row holds a NaN or infinite value", lineno)
+            raise MotionFileError(path, f"frame row holds {max(abs(v) for v in vals):.3g}, too large to compare "
+                                        f"(at most {MAX_ABS_VALUE:g}): rescale the data", lineno)
         rows.append(vals)
     if n_frames is None or frame_time is None:
         raise MotionFileError(path, "MOTION needs 'Frames:' and 'Frame Time:'", motion_line)

@@ -207,6 +207,11 @@ IMPORT_CASES = {
                        r"t\.asf:2: :units length must be a positive number, got 0"),
     "bone-length-negative": (_ASF.replace("length 5", "length -5"), _AMC,
                              r"t\.asf:10: bone length must be 0 or more, got -5"),
+    # issue 30: "SVD did not converge" and a value too large, now with the file and line
+    "bone-length-1e308": (_ASF.replace("length 5", "length 1e308"), _AMC,
+                          r"t\.asf:10: bone length must be at most 1e\+06, got 1e308"),
+    "amc-value-1e30": (_ASF, _AMC.replace("hip 2\n", "hip 1e30\n"),
+                       r"t_01\.amc:8: bone 'hip': 1e30 is too large to compare \(at most 1e\+15\): rescale the data"),
 }
 
 

@@ -237,6 +237,13 @@ CASES = [
                         ("negative", "-5 0 5", "frames must be 0 or more"),
                         ("1e23", "50 60 100000000000000000000000",
                          "frame 100000000000000000000000 is past any take (at most 864000000)"))],
+    # issue 30: values too large, said with their file and line
+    ("bvh-value-1e300", _write("a.bvh", BVH.replace("11 21 31", "11 1e300 31")), ["segment", "a.bvh"],
+     "a.bvh:29: frame row holds 1e+300, too large to compare (at most 1e+15): rescale the data"),
+    ("amc-value-1e30", lambda f: _acclaim(f, amc_text().replace("hip 2 4 6", "hip 2 1e30 6")),
+     ["segment", "t_01.amc"], "t_01.amc:10: bone 'hip': 1e30 is too large to compare (at most 1e+15): rescale the data"),
+    ("asf-bone-length-1e308", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length 1e308"))),
+     ["segment", "t_01.amc"], "{folder}/t.asf:18: bone length must be at most 1e+06, got 1e308"),
     # already handled before issue 12
     ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
     ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],
