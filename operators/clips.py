@@ -77,6 +77,28 @@ def tag_of(action):
     return tag if isinstance(tag, dict) else None
 
 
+def _record_id(action):
+    """The id of the action's ownership record (it follows the action through a rename), or None."""
+    from .ownership import RecordError, read_action_record
+    try:
+        rec = read_action_record(action)
+    except RecordError:                 # a record edited into nonsense: no id
+        return None
+    return rec.get("id") if isinstance(rec, dict) else None
+
+
+def source_action(tag):
+    """The action a clip or cycle was made from: by its name, else (renamed since) by the id of its
+    record; None when it is not in this file."""
+    act = bpy.data.actions.get(tag.get("source", ""))
+    want = tag.get("source_id")
+    if act is not None and (want is None or _record_id(act) in (want, None)):
+        return act
+    if want:
+        return next((a for a in bpy.data.actions if _record_id(a) == want), act)
+    return act
+
+
 def tagged_actions(source_name, kind):
     """``[(action, tag)]``: the actions of ``kind`` ("clip", "cycle") made from the action ``source_name``."""
     out = []
@@ -157,7 +179,8 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
         keys = [[(fc, _clip_keys(fc, start, end)) for fc in fcurves] for _l, _k, start, end in clips]
         _remove_previous(source.name, "clip")
         for (let, k, start, end), per_curve in zip(clips, keys):
-            tag = {"source": source.name, "kind": "clip", "behavior": let, "start": start, "end": end}
+            tag = {"source": source.name, "source_id": _record_id(source), "kind": "clip", "behavior": let,
+                   "start": start, "end": end}
             action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} {output.strip_name(let, k)}", tag)
             for fc, data in per_curve:
                 group = fc.group.name if fc.group else ""
@@ -274,7 +297,8 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
                                     cm_per_unit=100.0 * context.scene.unit_settings.scale_length))
         values, offset = make_loop(obj, fcurves, first, length, travel=self.travel)
         _remove_previous(source.name, "cycle")
-        tag = {"source": source.name, "kind": "cycle", "behavior": beh["name"], "clip": k + 1,
+        tag = {"source": source.name, "source_id": _record_id(source), "kind": "cycle", "behavior": beh["name"],
+               "clip": k + 1,
                "start": int(first), "end": int(first + length), "cycle_frames": figure, "fps": summary["fps"],
                "travel": self.travel, "root_bone": quality["root_bone"],
                "loop_pose_bone": quality["pose_bone"], "loop_velocity_bone": quality["velocity_bone"],
@@ -341,7 +365,7 @@ class BSSEG_OT_play_cycle(bpy.types.Operator):
                 return {'CANCELLED'}
         else:
             tag = tag_of(obj.animation_data.action) if obj.animation_data.action else None
-            act = bpy.data.actions.get(tag.get("source", "")) if tag else None
+            act = source_action(tag) if tag else None
             if act is None:
                 self.report({'ERROR'}, "The active action is not an extracted cycle with its source in this file")
                 return {'CANCELLED'}

@@ -245,7 +245,9 @@ def draw_cycle(layout, action, tag, *, playing):
         how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
         col.label(text=f"Travel {tag.get('loop_travel_cm', 0.0):.0f} cm {how}")
     if playing:
-        box.operator("bsseg.play_cycle", text=f"Back to {tag.get('source', '?')}", icon='LOOP_BACK').action = ""
+        source = clip_ops.source_action(tag)
+        box.operator("bsseg.play_cycle", text=f"Back to {source.name if source else tag.get('source', '?')}",
+                     icon='LOOP_BACK').action = ""
     else:
         box.operator("bsseg.play_cycle", text="Play Cycle", icon='PLAY').action = action.name
 

@@ -259,3 +259,15 @@ def test_quaternion_channels_run_on_across_the_seam(fresh):
             steps = list(np.abs(np.diff([fc.evaluate(f) for f in frames])))
             ok, why = _no_jump(steps, seams)
             assert ok, (path, i, why)
+
+
+def test_back_finds_the_source_after_it_was_renamed(travelling, ext):
+    """Issue 30: Back failed once the source action was renamed (the cycle named it by its old
+    name); the record's id follows the action through the rename, and the panel names it anew."""
+    bpy, obj, action, beh = travelling
+    act, tag, _length = _extract(bpy, beh, 'IN_PLACE')
+    assert bpy.ops.bsseg.play_cycle(action=act.name) == {'FINISHED'}
+    action.name = "Renamed walk"
+    assert ext.operators.clips.source_action(tag) == action
+    assert bpy.ops.bsseg.play_cycle() == {'FINISHED'}
+    assert obj.animation_data.action == action
