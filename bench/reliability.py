@@ -10,9 +10,10 @@
   linear cost keeps that column flat.
 * ``far-key`` (pip ``bpy``): a 31-bone rig keyed on every frame for 20 s at 30 fps, then one
   more key on every rotation curve at frame F. Timed: what Segment does before its modal
-  starts (``pipeline.prepare``: the checks and the reading of the action) with the reader as
-  shipped, and as the baseline the same curves read the old way (``FCurve.evaluate`` on every
-  frame). A range over ``read_action.MAX_FRAMES`` is refused: the time to the refusal is shown.
+  starts (the checks: ``SegmentJob(read_in_steps=True)``), then the whole reading the modal's
+  timer does a slice at a time (with progress and Esc), and as the baseline the same curves
+  read the old way (``FCurve.evaluate`` on every frame), before the modal. A range over
+  ``read_action.MAX_FRAMES`` is refused: the time to the refusal is shown.
 """
 
 import argparse
@@ -89,17 +90,19 @@ def far_key_rows(fars):
     import bs_segment_blender
 
     ext = bs_segment_blender.load_extension()
-    ra, pipeline = ext.operators.read_action, ext.operators.pipeline
-    print(f"{'far key':>10} {'frames':>10} {'before the modal s':>19} {'baseline (evaluate every frame) s':>34}")
+    ra, pipeline, job = ext.operators.read_action, ext.operators.pipeline, ext.operators.job
+    print(f"{'far key':>10} {'frames':>10} {'modal starts s':>15} {'read s':>8} {'baseline (evaluate every frame) s':>34}")
     for far in fars:
         obj = _rig(bpy, ext, far)
         scene = bpy.context.scene
         t0 = time.perf_counter()
         try:
-            pipeline.prepare(obj, scene, {"preset": "default"})
+            steps = job.SegmentJob(obj, scene, {"preset": "default"}, read_in_steps=True)  # what invoke does
+            start = time.perf_counter() - t0
+            ra.drain(steps._reader)
             said = ""
         except pipeline.SegmentFailed as exc:
-            said = f"  refused: {exc}"
+            start, said = time.perf_counter() - t0, f"  refused: {exc}"
         dt = time.perf_counter() - t0
         n = int(far)
         if said:
@@ -111,7 +114,7 @@ def far_key_rows(fars):
             for fc in ext.operators.compat.action_fcurves(source.action, source.slot):
                 ra._evaluated(fc, frames)
             base = f"{time.perf_counter() - t0:.2f}"
-        print(f"{far:>10g} {n:>10,} {dt:>19.3f} {base:>34}{said}", flush=True)
+        print(f"{far:>10g} {n:>10,} {start:>15.3f} {dt:>8.2f} {base:>34}{said}", flush=True)
 
 
 def main(argv=None):

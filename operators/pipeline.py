@@ -9,7 +9,7 @@ Nothing is written unless the core succeeded, so bad input (or a cancel) changes
 from .. import bs_segment as bs
 from ..bs_segment.errors import BSSegmentError
 from . import output
-from .read_action import ReadError, find_source, read_motion
+from .read_action import ReadError, drain, find_source, read_motion_steps
 
 __all__ = ["SegmentFailed", "Outcome", "Prepared", "prepare", "run_core", "finish", "segment_object"]
 
@@ -56,11 +56,18 @@ class Prepared:
 
 def prepare(obj, scene, params, *, write=True, require_editable=True):
     """Read ``obj``'s action (main thread). Raises :class:`SegmentFailed` on bad input."""
+    return drain(prepare_steps(obj, scene, params, write=write, require_editable=require_editable))
+
+
+def prepare_steps(obj, scene, params, *, write=True, require_editable=True):
+    """:func:`prepare` a bone at a time (main thread): a generator that yields the share of the
+    action read and returns the :class:`Prepared`; the checks before the first frame is read run
+    at the first ``next()``. Raises :class:`SegmentFailed` on bad input, at the step that finds it."""
     params = dict(params)
     bones = params.pop("bones", None) or None
     try:
         source = find_source(obj, scene, need_editable=write or require_editable)
-        motion, info = read_motion(source, bones=bones)
+        motion, info = yield from read_motion_steps(source, bones=bones)
     except (ReadError, BSSegmentError) as exc:      # a Motion refuses NaN values or a bad rate
         raise SegmentFailed(_one_line(exc)) from exc
     if bones:

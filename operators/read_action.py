@@ -19,7 +19,7 @@ from ..bs_segment.errors import MotionError
 from ..bs_segment.motion import rest_height
 from . import compat
 
-__all__ = ["ReadError", "ActionSource", "find_source", "read_motion"]
+__all__ = ["ReadError", "ActionSource", "find_source", "read_motion", "read_motion_steps", "drain"]
 
 _EULER_MODES = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
@@ -236,6 +236,22 @@ def read_motion(source, *, bones=None):
     Missing channels of a keyed bone keep the pose bone's current (constant) value.
     Returns ``(motion, info)``; ``info`` lists the bones used and those skipped.
     """
+    return drain(read_motion_steps(source, bones=bones))
+
+
+def drain(steps):
+    """Run a generator of steps to its end; its return value."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as done:
+            return done.value
+
+
+def read_motion_steps(source, *, bones=None):
+    """:func:`read_motion` a bone at a time: a generator that yields the share of the bones read
+    so far (the modal Segment shows it and takes Esc between two) and returns ``(motion, info)``.
+    The checks before any frame is read (an unknown bone) run at the first ``next()``."""
     obj = source.obj
     pose_bones = obj.pose.bones
     if bones:
@@ -261,7 +277,10 @@ def read_motion(source, *, bones=None):
         names.extend(channel_names)
         return tuple(range(first, first + block.shape[1]))
 
-    for pbone in pose_bones:
+    yield 0.0
+    for at, pbone in enumerate(pose_bones):
+        if at:
+            yield at / len(pose_bones)
         if bones and pbone.name not in bones:
             continue
         kind, prop, size, order = _bone_rotation(pbone)

@@ -175,7 +175,8 @@ class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
 
     def invoke(self, context, _event):
         return self.start_job(context, lambda: SegmentJob(context.active_object, context.scene,
-                                                          context.scene.bs_segment.core_params()))
+                                                          context.scene.bs_segment.core_params(),
+                                                          read_in_steps=True))
 
 
 class BSSEG_OT_clear_segmentation(bpy.types.Operator):

@@ -3,6 +3,7 @@
 import json
 import time
 
+import numpy as np
 import pytest
 
 import scene_utils as su
@@ -282,3 +283,61 @@ def test_every_area_redraws_the_moment_the_work_ends(fresh, truth_take, job_mod,
         time.sleep(0.01)
     assert state == ({'CANCELLED'} if how == "cancelled" else {'FINISHED'})
     assert all(a.redraws and a.redraws[-1] == 0 for a in areas), [a.redraws for a in areas]
+
+
+# -- issue 30: the action read a bone at a time from the modal's timer ---------------------------------
+
+def _far_key(bpy, obj, action, frame=100_000.0):
+    for fc in su._fcurves(action, getattr(obj.animation_data, "action_slot", None)):
+        fc.keyframe_points.insert(frame, 0.0)
+
+
+def test_a_long_read_shows_progress_and_esc_stops_it_at_once(fresh, truth_take, job_mod, ext):
+    """A stray key at frame 100,000 on every curve: the modal starts before the action is read (the
+    checks only), its timer reads a slice at a time with the progress moving, and Esc between two
+    slices cancels: nothing read further, nothing written."""
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    _far_key(bpy, obj, action)
+    before = su.snapshot(bpy)
+    seg = ext.operators.segment
+    op = _FakeOperator(seg.BSSEG_OT_segment_action, None)
+    op._job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}, read_in_steps=True).start()
+    assert op._job.prepared is None and op._job._thread is None        # nothing read yet
+    op._progress = seg._Progress(bpy.context).__enter__()
+    assert op.modal(bpy.context, _event('TIMER')) == {'RUNNING_MODAL'}
+    assert op._job._reader is not None and 0.0 < op._job.fraction < job_mod.READ_SHARE
+    assert "reading the action" in op._job.status()
+    assert op.modal(bpy.context, _event('ESC', 'PRESS')) == {'CANCELLED'}
+    assert op._job.state == "cancelled" and op._job._reader is None and op._job._thread is None
+    assert "nothing changed" in op.reports[-1][1]
+    assert su.snapshot(bpy) == before
+
+
+def test_reading_in_steps_gives_the_blocking_result(fresh, truth_take, job_mod, ext):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    blocking = ext.operators.pipeline.prepare(obj, bpy.context.scene, {"preset": "default"})
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}, read_in_steps=True).start()
+    while job.poll(0.01) == "running":
+        pass
+    assert job.state == "done"
+    assert np.array_equal(job.prepared.motion.values, blocking.motion.values)
+    assert job.prepared.motion.channels == blocking.motion.channels
+
+
+def test_a_bad_key_found_while_reading_in_steps_fails_the_job_with_its_line(fresh, truth_take, job_mod):
+    bpy = fresh
+    motion, _truth = truth_take
+    obj, action = su.build_rig(bpy, motion)
+    fc = [f for f in su._fcurves(action, getattr(obj.animation_data, "action_slot", None))
+          if "rotation" in f.data_path and len(f.keyframe_points) > 10][-1]          # a bone read late
+    fc.keyframe_points[10].co[1] = float("nan")
+    fc.update()
+    job = job_mod.SegmentJob(obj, bpy.context.scene, {"preset": "default"}, read_in_steps=True).start()
+    while job.poll(0.01) == "running":
+        pass
+    assert job.state == "failed" and "holds a missing or infinite value" in job.error
+    assert job._thread is None
