@@ -627,8 +627,9 @@ def test_ctrl_c_to_the_whole_group_early_in_a_run_is_one_line(source, tmp_path, 
                             start_new_session=True)
     time.sleep(delay)
     os.killpg(proc.pid, signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
+    out_text, err = proc.communicate(timeout=120)
+    if proc.returncode == 0 or (err == "" and out_text.startswith("library ") and " 0 failed " in out_text):
+        # done before the signal, or done and exiting when it came (the default action then ends it)
         pytest.skip(f"the run ended before the signal at {delay} s")
     # 130, or (rarely, a Ctrl-C dispatched while the modules load) the death by SIGINT itself,
     # which a shell shows as 130 too; either way the one line and no traceback
