@@ -26,6 +26,15 @@ from .svg import render_svg
 
 __all__ = ["main"]
 
+#: Whether :func:`main` said "interrupted" (``__main__`` says it for a Ctrl-C that came after).
+said_interrupted = False
+
+
+def _err(text):
+    """A line on stderr, which may be closed or full (``2>&-``): never a traceback for it."""
+    from .library.progress import say
+    say(sys.stderr, text)
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):
@@ -81,10 +90,9 @@ class _Progress:
         if fraction - self.last >= 0.05 or fraction >= 1.0:
             self.last = fraction
             self.shown = True
-            sys.stderr.write(f"\r[{fraction * 100:5.1f}%] {message:<24}")
+            _err(f"\r[{fraction * 100:5.1f}%] {message:<24}")
             if fraction >= 1.0:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
+                _err("\n")
 
 
 #: --fps range: a source frame rate in frames per second
@@ -154,6 +162,8 @@ def _guess_trial(source):
 def cmd_segment(args):
     if args.json == "-" and sys.stdout is None:
         raise BSSegmentError("--json -: standard output is closed")
+    if args.svg == "-":
+        raise BSSegmentError("--svg -: a picture is written to a file, not to standard output: give a file name")
     inputs = _inputs(args)
     check_outputs({"--json": args.json, "--svg": args.svg}, inputs=inputs)
     t0 = time.perf_counter()
@@ -242,6 +252,8 @@ def cmd_evaluate(args):
 def cmd_demo(args):
     from .synthetic import make_synthetic_take
 
+    if args.svg == "-":
+        raise BSSegmentError("--svg -: a picture is written to a file, not to standard output: give a file name")
     check_outputs({"--svg": args.svg})
     motion, truth = make_synthetic_take(seed=args.seed, sequence=[0, 1, 2, 0, 3, 1])
     print(f"synthetic take (seed {args.seed}): {motion.n_frames} frames at {motion.fps:g} fps, "
@@ -270,6 +282,8 @@ def cmd_library(args):
 
     if args.dask is not None and not args.dask.strip():
         raise _UsageError("--dask needs a scheduler address or 'local'")
+    if not args.out.strip():
+        raise _UsageError("--out '' names no folder: give one (. for the current folder)")
     res = run_library(args.sources, args.out, asf=args.asf, fps=args.fps, preset=args.preset,
                       overrides=_overrides(args), jobs=args.jobs,
                       max_memory=parse_size(args.max_memory) if args.max_memory is not None else None,
@@ -279,8 +293,10 @@ def cmd_library(args):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}")
     for take, error in res.failed:
         print(f"  failed {take}: {error}")
+    if res.unwritten:
+        _err(f"error: {res.unwritten}: the reports written are in --out; run again once there is room\n")
     if res.interrupted:
-        sys.stderr.write("error: interrupted: finished takes are in the index; run again to go on\n")
+        _err("error: interrupted: finished takes are in the index; run again to go on\n")
     return res.exit_status
 
 
@@ -317,6 +333,9 @@ def cmd_similar(args):
     E = np.zeros((len(lines), width))
     E[same] = [lines[k]["embedding"] for k in same]
     others = [k for k in same if lines[k]["take"] != args.take]
+    if not others:
+        _err(f"warning: no other take of skeleton {lines[i]['skeleton']} in {args.out}: "
+                         "no clip to compare with\n")
     w = csv.writer(sys.stdout, lineterminator="\n")
     w.writerow(["take", "clip", "start", "end", "seconds", "distance", "library_behavior"])
     for k, d in nearest_clips(E, i, others, top=args.top):
@@ -387,8 +406,8 @@ def build_parser(prog="bs-segment"):
 def main(argv=None, prog="bs-segment"):
     """The command line; ``prog`` is the name the usage line and ``--help`` show (``bs-segment`` for
     the console script, ``python -m bs_segment`` when run as a module)."""
-    parser = build_parser(prog)
     try:
+        parser = build_parser(prog)     # argparse's gettext import: a Ctrl-C here too is the clean line
         args = parser.parse_args(argv)
         if not getattr(args, "func", None):
             raise _UsageError("choose a command: segment, evaluate, library, similar or demo")
@@ -397,10 +416,10 @@ def main(argv=None, prog="bs-segment"):
             sys.stdout.flush()      # a closed pipe shows here, not at exit
         return status
     except _UsageError as exc:
-        sys.stderr.write(f"error: {exc} (try --help)\n")
+        _err(f"error: {exc} (try --help)\n")
         return 2
     except BSSegmentError as exc:
-        sys.stderr.write(f"error: {' '.join(str(exc).split())}\n")
+        _err(f"error: {' '.join(str(exc).split())}\n")
         return 2
     except BrokenPipeError:
         # the reader of stdout went away (``| head``): no message, the shell's status for SIGPIPE
@@ -412,8 +431,10 @@ def main(argv=None, prog="bs-segment"):
         return 141
     except OSError as exc:
         where = f"{exc.filename}: " if exc.filename else ""
-        sys.stderr.write(f"error: {where}{exc.strerror or exc}\n")
+        _err(f"error: {where}{exc.strerror or exc}\n")
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("error: interrupted\n")
+        global said_interrupted
+        said_interrupted = True
+        _err("error: interrupted\n")
         return 130

@@ -110,9 +110,14 @@ def _scene_of(bpy, obj):
 
 
 def _inputs(args):
-    """Every file the run reads (never written over): the .blend and the Acclaim files."""
+    """Every file the run reads (never written over): the .blend and the Acclaim files, with the
+    skeleton an ``.amc`` without ``--asf`` finds beside it."""
     files = [args.blend] if args.blend else []
-    return files + list(args.import_files or []) + ([args.asf] if args.asf else [])
+    found = []
+    if args.import_files and not args.asf:
+        from .import_acclaim import find_asf_for
+        found = [find_asf_for(p) for p in args.import_files if p.lower().endswith(".amc")]
+    return files + list(args.import_files or []) + ([args.asf] if args.asf else []) + [p for p in found if p]
 
 
 def _check_outputs(args, blend_path):
@@ -164,8 +169,17 @@ def _run(argv, out):
         raise BadInput("--assets is for --library SRC --out DIR (the asset library of a segmented library)")
     if (args.save or args.save_as) and args.dry_run:
         raise BadInput("--save and --dry-run exclude each other")
+    if args.json == "-" and (out is None or getattr(out, "closed", False)):
+        raise BadInput("--json -: standard output is closed")
     if args.blend is not None and not os.path.isfile(args.blend):
-        raise BadInput(f"no such .blend file: {args.blend}")
+        from ..bs_segment.errors import MotionFileError
+        from ..bs_segment.io._text import check_regular
+        try:
+            check_regular(args.blend)
+        except MotionFileError as exc:
+            if exc.reason == "no such file":
+                raise BadInput(f"no such .blend file: {args.blend}") from None
+            raise BadInput(str(exc)) from None
     if args.save and not (args.blend or bpy.data.filepath):
         raise BadInput("--save needs a .blend file (give one, or use --save-as)")
     try:
@@ -207,8 +221,9 @@ def _run(argv, out):
             "report": _py(outcome.report),
         })
         if not args.quiet:
-            print(f"{obj.name} ({outcome.source.action.name}): {outcome.message()}: "
-                  f"{outcome.summary['behavior_string']}", file=out)
+            # with --json - the summaries go to stderr: stdout carries the report alone
+            _tell(sys.stderr if args.json == "-" else out,
+                  f"{obj.name} ({outcome.source.action.name}): {outcome.message()}: {outcome.summary['behavior_string']}")
 
     # The report waits, fully written beside its target, until the .blend is saved.
     pending = None
@@ -220,7 +235,7 @@ def _run(argv, out):
             "armatures": entries,
         })
         if args.json == "-":
-            out.write(text)
+            _write_stdout(out, text)        # before the save: a report that cannot go out saves nothing
         else:
             try:
                 pending = output_files.prepare(args.json, text, inputs=_inputs(args), label="--json")
@@ -228,21 +243,61 @@ def _run(argv, out):
                 raise BadInput(str(exc)) from exc
     try:
         _save(bpy, args)
-    except RuntimeError as exc:
+    except (RuntimeError, output_files.OutputFileError) as exc:
         if pending is not None:
             pending.discard()
+        if isinstance(exc, output_files.OutputFileError):
+            raise BadInput(str(exc)) from exc
         raise BadInput(f"cannot save the .blend file: {' '.join(str(exc).split())}") from exc
     if pending is not None:
         pending.commit()
     return 0
 
 
+class _ReaderGone(Exception):
+    """The reader of standard output went away (``| head``): exit 141, as SIGPIPE, quietly."""
+
+
+def _tell(stream, line):
+    """A summary line; one that cannot be shown (a closed or full stream) does not end the run."""
+    try:
+        print(line, file=stream, flush=True)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _write_stdout(out, text):
+    try:
+        out.write(text)
+        out.flush()
+    except BrokenPipeError:
+        _silence(out)
+        raise _ReaderGone() from None
+    except (OSError, ValueError) as exc:
+        _silence(out)
+        raise BadInput(f"--json -: cannot be written ({getattr(exc, 'strerror', None) or exc})") from None
+
+
+def _silence(out):
+    """Point ``out``'s file at /dev/null: what is still buffered for it (and Python's flush at exit)
+    goes nowhere, instead of a second error on stderr."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, out.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
 def _save(bpy, args):
-    """--save-as / --save (Blender writes the .blend beside it and renames it into place)."""
+    """--save-as / --save: a copy under a temporary name beside the target, read back, then renamed
+    over it (:func:`.blend_file.save_blend`: a full disk never leaves a broken .blend); --save keeps
+    the file replaced as .blend1, as Blender does."""
+    from .blend_file import save_blend
     if args.save_as:
-        bpy.ops.wm.save_as_mainfile(filepath=os.path.abspath(args.save_as))
+        save_blend(bpy, args.save_as, label="--save-as")
     elif args.save:
-        bpy.ops.wm.save_mainfile()
+        save_blend(bpy, bpy.data.filepath, label="--save", backup=bpy.context.preferences.filepaths.save_version > 0)
 
 
 def _check_numbers(args):
@@ -250,13 +305,15 @@ def _check_numbers(args):
     import math
     if args.import_step < 1:
         raise BadInput(f"--import-step must be a whole number of frames >= 1, got {args.import_step}")
-    if not (math.isfinite(args.import_scale) and 0 < args.import_scale <= 1e6):
-        raise BadInput(f"--import-scale must be a finite multiplier in (0, 1e6], got {args.import_scale:g}")
+    from .import_acclaim import SCALE_RANGE
+    if not (math.isfinite(args.import_scale) and SCALE_RANGE[0] <= args.import_scale <= SCALE_RANGE[1]):
+        raise BadInput(f"--import-scale must be a finite multiplier from {SCALE_RANGE[0]:g} to {SCALE_RANGE[1]:g}, "
+                       f"got {args.import_scale:g}")
 
 
 def run_batch(argv, *, out=None, err=None):
     """Run the batch command; returns the exit status (0, 1 or 2)."""
-    out = out or sys.stdout
+    out = sys.stdout if out is None else out
     err = err or sys.stderr
     argv = list(argv)
     if any(a in ("-h", "--help") for a in argv):
@@ -264,6 +321,8 @@ def run_batch(argv, *, out=None, err=None):
         return 0
     try:
         return _run(argv, out)
+    except _ReaderGone:
+        return 141
     except BadInput as exc:
         print(f"{PROG}: error: {' '.join(str(exc).split())}", file=err)
         return 2

@@ -13,7 +13,9 @@ this process, one take after another; each report holds its clips' summaries, so
 behaviours (``behaviors.csv``) are grouped once every take is done, as on the command line.
 """
 
+import contextlib
 import os
+import tempfile
 
 from ..bs_segment import output_files
 from ..bs_segment.errors import BSSegmentError
@@ -58,15 +60,46 @@ def _import_take(bpy, task, args):
             raise BSSegmentError(f"{task.path}: no skeleton found beside it (give --asf)")
         return import_asf_amc(bpy.context, asf, task.path, scale=args.import_scale, step=args.import_step,
                               rotation_mode=args.import_rotation)
+    # the core's reader first: one reader's rules for both paths (a NaN, a Frame Time of 0, a short
+    # row, more Frames: than rows are refused with the file and line, never taken by Blender's importer
+    # as "ok" nor ended in its traceback)
+    from ..bs_segment.io.bvh import read_bvh
+    read_bvh(task.path)
     if not _bvh_importer(bpy):
         raise BSSegmentError(f"{task.path}: Blender's BVH importer (the io_anim_bvh add-on) is not available")
     before = set(bpy.data.objects)
-    result = bpy.ops.import_anim.bvh(filepath=task.path, global_scale=args.import_scale,
-                                     rotate_mode='NATIVE', update_scene_fps=True, update_scene_duration=True)
+    with _without_bom(task.path) as path:
+        result = bpy.ops.import_anim.bvh(filepath=path, global_scale=args.import_scale,
+                                         rotate_mode='NATIVE', update_scene_fps=True, update_scene_duration=True)
     new = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
     if 'FINISHED' not in result or not new:
         raise BSSegmentError(f"{task.path}: Blender's BVH importer made no armature")
     return new[0]
+
+
+@contextlib.contextmanager
+def _without_bom(path):
+    """``path``, or, when it starts with a UTF-8 byte-order mark (which the core's reader reads and
+    Blender's importer calls "not a BVH file"), a copy without it in a temporary folder (never in
+    --out, never beside the take), under the same name: the armature is named after the file."""
+    with open(path, "rb") as fh:
+        data = fh.read()
+    if not data.startswith(b"\xef\xbb\xbf"):
+        yield path
+        return
+    with tempfile.TemporaryDirectory(prefix="bs_segment-bvh-") as folder:
+        copy = os.path.join(folder, os.path.basename(path))
+        with open(copy, "wb") as fh:
+            fh.write(data[3:])
+        yield copy
+
+
+def _importer_error(text):
+    """The reason of an importer's error: Blender flattens its Python traceback into the operator's
+    error; the last line (``Exception: This is not a BVH file``) says it."""
+    lines = [line.strip() for line in text.splitlines() if line.strip() and not line.strip().startswith("Location:")]
+    last = lines[-1] if lines else text.strip()
+    return last.removeprefix("Error: ")
 
 
 def _bvh_importer(bpy):
@@ -88,16 +121,10 @@ def _bvh_importer(bpy):
 def _save_copy(bpy, path, out_dir, inputs):
     """Save the open file as ``path`` through a temporary file beside it and a rename, by the
     output rule inside ``out_dir`` (no link on the way, never over an input)."""
+    from .blend_file import save_blend
     make_folders(path, out_dir)
     output_files.check_output(path, inputs=inputs, label=".blend", within=out_dir)
-    folder = os.path.dirname(path)
-    tmp = os.path.join(folder, f".bs_segment-{os.getpid()}-{os.path.basename(path)}")
-    try:
-        bpy.ops.wm.save_as_mainfile(filepath=tmp, copy=True, check_existing=False)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    save_blend(bpy, path)
 
 
 def _segment_take(bpy, task, args, out_dir, params, inputs=()):
@@ -120,7 +147,7 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
     except (SegmentFailed, BSSegmentError) as exc:
         return "failed", " ".join(str(exc).split())
     except RuntimeError as exc:   # an operator's error (Blender's importers report through it)
-        return "failed", f"{task.path}: {' '.join(str(exc).split())}"
+        return "failed", f"{task.path}: Blender's importer: {_importer_error(str(exc))}"
     except Exception as exc:  # noqa: BLE001 - any failure of one take is recorded, the run goes on
         return "failed", one_line(exc)
     finally:
@@ -140,6 +167,8 @@ def run(args, out, err, params):
                        "--armature and --import")
     preset = params.pop("preset")
     out_dir = os.path.abspath(args.out)
+    if args.assets:
+        _check_assets(args, out_dir)
     core_params = {"preset": preset, **params}
 
     def runner(tasks, on_result, check):
@@ -162,12 +191,27 @@ def run(args, out, err, params):
           f"in {res.seconds:.1f} s; index {os.path.join(res.out, 'index.jsonl')}", file=out)
     for take, error in res.failed:
         print(f"  failed {take}: {error}", file=out)
-    if args.assets and not res.interrupted:
+    if res.unwritten:
+        print(f"bs_segment: error: {res.unwritten}: the reports written are in --out; run again once there is room",
+              file=err)
+    if args.assets and not res.interrupted and not res.unwritten:
         _assets(bpy, args, out_dir, out, err)
     if res.interrupted:
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
     return res.exit_status
 
+
+
+def _check_assets(args, out_dir):
+    """--assets: its own outputs are checked before any work (exit 2 means nothing changed)."""
+    from .asset_library import check_asset_outputs
+    from .batch import BadInput
+    from ..bs_segment.library.takes import find_takes
+    try:
+        _, takes = find_takes(args.library, asf=args.asf, exclude=out_dir, suffixes=BLEND_SUFFIXES)
+        check_asset_outputs(out_dir, {blend_name(t.rel) for t in takes}, [t.path for t in takes])
+    except BSSegmentError as exc:
+        raise BadInput(str(exc)) from exc
 
 
 def _assets(bpy, args, out_dir, out, err):

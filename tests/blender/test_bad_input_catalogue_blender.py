@@ -207,6 +207,11 @@ IMPORT_CASES = {
                        r"t\.asf:2: :units length must be a positive number, got 0"),
     "bone-length-negative": (_ASF.replace("length 5", "length -5"), _AMC,
                              r"t\.asf:10: bone length must be 0 or more, got -5"),
+    # issue 30: "SVD did not converge" and a value too large, now with the file and line
+    "bone-length-1e308": (_ASF.replace("length 5", "length 1e308"), _AMC,
+                          r"t\.asf:10: bone length must be at most 1e\+06, got 1e308"),
+    "amc-value-1e30": (_ASF, _AMC.replace("hip 2\n", "hip 1e30\n"),
+                       r"t_01\.amc:8: bone 'hip': 1e30 is too large to compare \(at most 1e\+15\): rescale the data"),
 }
 
 
@@ -393,6 +398,11 @@ def _read_only(folder, name):
     os.chmod(folder / name, 0o444)
 
 
+def _acclaim_files(folder):
+    (folder / "t.asf").write_text(_ASF)
+    (folder / "t_01.amc").write_text(_AMC)
+
+
 BATCH = [
     ("save-as-missing-folder", ["--json", "r.json", "--save-as", "no/such/out.blend"], None,
      "--save-as no/such/out.blend: the folder {folder}/no/such does not exist"),
@@ -410,9 +420,8 @@ BATCH = [
      "--save {folder}/scene.blend is read-only: refusing to replace it"),
     ("save-as-directory", ["--save-as", "sub"], lambda f: (f / "sub").mkdir(), "--save-as sub is a directory: give a file name"),
     ("import-step-0", ["--import-step", "0"], None, "--import-step must be a whole number of frames >= 1, got 0"),
-    ("import-scale-inf", ["--import-scale", "inf"], None, "--import-scale must be a finite multiplier in (0, 1e6], got inf"),
-    ("import-scale-negative", ["--import-scale", "-1"], None,
-     "--import-scale must be a finite multiplier in (0, 1e6], got -1"),
+    *[(f"import-scale-{v}", ["--import-scale", v], None,
+       f"--import-scale must be a finite multiplier from 0.0001 to 1e+06, got {v}") for v in ("inf", "-1", "1e-300", "1e+30")],
     ("analysis-fps-half", ["--analysis-fps", "0.5", "--json", "r.json", "--save"], None,
      "Rig: analysis_fps must be >= 1.0 frames per second, got 0.5 frames per second"),
     ("analysis-fps-inf", ["--analysis-fps", "inf", "--json", "r.json"], None,
@@ -427,6 +436,11 @@ BATCH = [
      "--save-as link.blend is the input file scene.blend: refusing to write over it"),
     ("save-as-hard-link-to-the-blend", ["--save-as", "hard.blend"], lambda f: os.link(f / "scene.blend", f / "hard.blend"),
      "--save-as hard.blend is the input file scene.blend: refusing to write over it"),
+    # issue 30: the skeleton an --import .amc finds beside it is an input too
+    ("json-is-the-skeleton-found-beside-the-take", ["--import", "t_01.amc", "--json", "t.asf"], _acclaim_files,
+     "--json t.asf is the input file {folder}/t.asf: refusing to write over it"),
+    ("save-as-is-the-skeleton-found-beside-the-take", ["--import", "t_01.amc", "--save-as", "t.asf"], _acclaim_files,
+     "--save-as t.asf is the input file {folder}/t.asf: refusing to write over it"),
 ]
 
 
@@ -503,3 +517,265 @@ def test_library_never_saves_a_blend_through_a_link_onto_a_take(bpy, tmp_path, f
                                            f"refusing to write through a link in {out}")
     assert index["90_02.amc"]["status"] == "ok" and (out / "90_02.blend").is_file()
     assert folder_state(src) == before and os.path.islink(out / "90_01.blend")
+
+
+def _file_size_limit(limit):
+    """For a child process: files it writes may grow to ``limit`` bytes, then a write fails (EFBIG),
+    as on a full disk. Chosen over a small tmpfs (mounting needs root) and over monkeypatching
+    (Blender writes the .blend in C): RLIMIT_FSIZE works for any user, on any file system, and
+    stops Blender's own writer half way, which is what a full disk does. Python ignores SIGXFSZ,
+    so the write returns an error instead of ending the process."""
+    import resource
+
+    def limit_files():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, resource.RLIM_INFINITY))
+    return limit_files
+
+
+def _full_disk_lines(where):
+    """The lines a save that met the size limit may give: Blender's writer meets it in a write it
+    checks (its error, whose reason differs between versions: 4.2 names a stale errno) or in one it
+    does not (a file cut short, found when the copy is read back)."""
+    return {f"{where}: cannot be saved (File too large)", f"{where}: cannot be saved (No such file or directory)",
+            f"{where}: the saved file does not read back (Missing DNA block; is the disk full?): it was not replaced"}
+
+
+@pytest.mark.parametrize("how", ["--save", "--save-as"])
+def test_batch_save_on_a_full_disk_keeps_the_blend_and_writes_no_report(bpy, blend_folder, folder_state, how):
+    """Issue 30: Blender said "Saved" and left a .blend cut short (it would not open), then the report
+    was written. The save goes to a temporary file that is read back before the rename: exit 2, one
+    line, the .blend (and every file of the folder) unchanged, no report."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    (blend_folder / "copy.blend").write_bytes((blend_folder / "scene.blend").read_bytes())
+    before = folder_state(blend_folder)
+    size = os.path.getsize(blend_folder / "scene.blend")
+    target = "scene.blend" if how == "--save" else "copy.blend"
+    args = ["--save"] if how == "--save" else ["--save-as", "copy.blend"]
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(blend_folder.parent / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "scene.blend",
+                        "--json", "r.json", "-q", *args], capture_output=True, text=True, env=env, cwd=blend_folder,
+                       timeout=300, preexec_fn=_file_size_limit(size // 2))
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stderr.splitlines()[-1] in _full_disk_lines(f"bs_segment: error: {how} {blend_folder}/{target}")
+    assert folder_state(blend_folder) == before
+
+
+def test_batch_save_keeps_the_replaced_file_as_blend1(ext, blend_folder, monkeypatch):
+    """--save through the checked save still keeps Blender's backup of the file it replaces."""
+    monkeypatch.chdir(blend_folder)
+    old = (blend_folder / "scene.blend").read_bytes()
+    status = ext.operators.batch.run_batch(["scene.blend", "--save", "-q"], out=io.StringIO(), err=io.StringIO())
+    assert status == 0
+    assert (blend_folder / "scene.blend1").read_bytes() == old
+    assert (blend_folder / "scene.blend").read_bytes() != old
+    assert not [f for f in os.listdir(blend_folder) if f.startswith(".bs_segment-")]
+
+
+def test_library_on_a_full_disk_is_a_failed_line_per_take_and_leaves_no_blend(bpy, tmp_path, folder_state):
+    """Issue 30: ``--library`` on a full disk left a .blend cut short in --out and ended with exit 2.
+    Each take whose .blend does not fit is its failed line (exit 1), no .blend nor temporary file is
+    left, the reports of the others and the index are whole (files may hold 500 kB: the reports
+    fit, the .blend files of about 1.5 MB do not)."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    from bs_segment.library import read_index
+    from bs_segment.synthetic import write_synthetic_library
+    src, out = tmp_path / "src", tmp_path / "out"
+    write_synthetic_library(src, n_takes=2, seconds=12.0, seed=4)
+    before = folder_state(src)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
+                        "--out", str(out), "-q"], capture_output=True, text=True, env=env, cwd=str(tmp_path),
+                       timeout=600, preexec_fn=_file_size_limit(500_000))
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr
+    problems = []
+    index = read_index(out / "index.jsonl", problems)
+    assert problems == [] and sorted(index) == ["90_01.amc", "90_02.amc"]
+    for take in ("90_01", "90_02"):
+        assert index[f"{take}.amc"]["error"] in _full_disk_lines(f".blend {out}/{take}.blend")
+    assert not [p.name for p in out.iterdir() if p.suffix == ".blend" or
+                (p.name.startswith(".bs_segment-") and not p.name.endswith(".lock"))]
+    assert folder_state(src) == before
+
+
+# -- issue 30: --assets checks its own outputs before any work, and keeps the user's catalogues ------
+
+@pytest.fixture(scope="module")
+def asset_source(tmp_path_factory):
+    from bs_segment.synthetic import write_synthetic_library
+    src = tmp_path_factory.mktemp("assets") / "src"
+    write_synthetic_library(src, n_takes=2, seconds=12.0, seed=4)
+    return src
+
+
+def _out_with(make):
+    def setup(folder):
+        (folder / "out").mkdir()
+        make(folder / "out")
+    return setup
+
+
+ASSET_CASES = [
+    ("catalogues-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "blender_assets.cats.txt")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a symlink (to ../mine.txt): refusing to write through "
+     "a link in {folder}/out"),
+    ("catalogues-a-folder", _out_with(lambda o: (o / "blender_assets.cats.txt").mkdir()),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a directory: give a file name"),
+    ("catalogues-a-fifo", _out_with(lambda o: os.mkfifo(o / "blender_assets.cats.txt")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt is a FIFO, not a regular file: refusing to write there"),
+    ("catalogues-binary", _out_with(lambda o: (o / "blender_assets.cats.txt").write_bytes(b"VERSION 1\n\x00\x01")),
+     "asset catalogues {folder}/out/blender_assets.cats.txt: binary data, not a text motion file: it is not "
+     "replaced (the user's catalogues would be lost)"),
+    ("asset-blend-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "library_assets.blend")),
+     "asset library {folder}/out/library_assets.blend is a symlink (to ../mine.txt): refusing to write through a "
+     "link in {folder}/out"),
+    ("asset-blend-a-folder", _out_with(lambda o: (o / "library_assets.blend").mkdir()),
+     "asset library {folder}/out/library_assets.blend is a directory: give a file name"),
+    ("a-take-named-like-the-asset-file",
+     lambda f: (f / "src" / "library_assets.amc").write_bytes((f / "src" / "90_01.amc").read_bytes()),
+     "a take's .blend would be library_assets.blend, the asset library's name: rename the take"),
+]
+
+
+@pytest.mark.parametrize("setup, message", [c[1:] for c in ASSET_CASES], ids=[c[0] for c in ASSET_CASES])
+def test_assets_refused_before_any_work(fresh, ext, asset_source, tmp_path, monkeypatch, folder_state, setup, message):
+    import shutil
+    shutil.copytree(asset_source, tmp_path / "src")
+    (tmp_path / "mine.txt").write_text("the user's\n")
+    setup(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    before = folder_state(tmp_path)
+    err = io.StringIO()
+    status = ext.operators.batch.run_batch(["--library", "src", "--out", "out", "--assets", "--no-blend", "-q"],
+                                           out=io.StringIO(), err=err)
+    assert status == 2
+    assert err.getvalue().splitlines() == ["bs_segment: error: " + message.format(folder=tmp_path)]
+    assert folder_state(tmp_path) == before
+
+
+def test_an_assets_rerun_keeps_the_catalogues_the_user_added(fresh, ext, asset_source, tmp_path, monkeypatch):
+    """The Asset Browser writes blender_assets.cats.txt itself: a catalogue the user added there (and
+    its comment header) outlives a rerun; ours are replaced, not doubled."""
+    monkeypatch.chdir(tmp_path)
+    args = ["--library", str(asset_source), "--out", "out", "--assets", "--no-blend", "-q"]
+    err = io.StringIO()
+    assert ext.operators.batch.run_batch(args, out=io.StringIO(), err=err) == 0, err.getvalue()
+    cats = tmp_path / "out" / "blender_assets.cats.txt"
+    ours = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
+    assert ours
+    mine = "0d7e8a1c-1111-4222-8333-944455556666:Favourites/Walks:Favourites-Walks"
+    cats.write_text("# Blender's header\nVERSION 1\n\n" + mine + "\n" + "\n".join(ours) + "\n")
+    fresh.ops.wm.read_homefile(use_empty=True)
+    assert ext.operators.batch.run_batch(args + ["--retry-failed"], out=io.StringIO(), err=io.StringIO()) == 0
+    lines = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
+    assert lines == [mine] + ours
+
+
+@pytest.mark.parametrize("stdout", ["closed", "/dev/full", "reader-gone"])
+def test_batch_json_to_a_closed_or_full_stdout_saves_nothing(bpy, blend_folder, folder_state, stdout):
+    """Issue 30: ``--json -`` with standard output closed, full, or its reader gone (``| head``): a
+    traceback and "internal error" before. Now one line (exit 2), or quiet 141 for the reader gone
+    (the shell's status for SIGPIPE), and the .blend is not saved: the outputs go together."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    before = folder_state(blend_folder)
+    script = os.path.join(REPO, "scripts", "bs_segment_blender.py")
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(blend_folder.parent / "user"))
+    redirect = {"closed": ">&-", "/dev/full": ">/dev/full", "reader-gone": ""}[stdout]
+    proc = subprocess.Popen(["sh", "-c", f'exec "{sys.executable}" "{script}" scene.blend --json - --save -q {redirect}'],
+                            cwd=blend_folder, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc.stdout.close()                                 # for "reader-gone": the reader leaves at once
+    err = proc.stderr.read()
+    status = proc.wait(timeout=300)
+    lines = [line for line in err.splitlines() if not line.startswith(("Read blend:", "Info:"))]
+    if stdout == "reader-gone":
+        assert (status, lines) == (141, [])
+    else:
+        why = "standard output is closed" if stdout == "closed" else "cannot be written (No space left on device)"
+        assert (status, lines) == (2, [f"bs_segment: error: --json -: {why}"])
+    assert folder_state(blend_folder) == before
+
+
+def _hostile_bvhs(src):
+    """A good generated BVH take and every hostile variant of it the issue tried (``name: bytes``)."""
+    from bs_segment.synthetic import make_synthetic_take
+    from test_library_blender import write_bvh
+    motion, _ = make_synthetic_take(seed=30, sequence=[0, 1], fps=60.0)
+    write_bvh(src / "good.bvh", motion)
+    good = (src / "good.bvh").read_text()
+    head, body = good.split("MOTION\n")
+    rows = body.splitlines()[2:]
+    n = len(rows)
+
+    def motion_text(frames, frame_time, rs=rows):
+        return head + f"MOTION\nFrames: {frames}\nFrame Time: {frame_time}\n" + "\n".join(rs) + "\n"
+
+    def row_with(value):
+        return rows[:5] + [rows[5].replace(rows[5].split()[7], value, 1)] + rows[6:]
+    cases = {"empty": "", "frames-0": motion_text(0, 0.0166667), "frames-negative": motion_text(-5, 0.0166667),
+             "frames-1e12": motion_text("1e12", 0.0166667), "frames-twice-the-rows": motion_text(2 * n, 0.0166667),
+             "bad-channel": good.replace("Xrotation", "Qrotation", 1), "frame-time-nan": motion_text(n, "nan"),
+             "frame-time-inf": motion_text(n, "inf"), "frame-time-1e-300": motion_text(n, "1e-300"),
+             "frame-time-0": motion_text(n, 0), "no-motion": head, "trailing-text": good + "not a row\n",
+             "short-row": motion_text(n, 0.0166667, rows[:5] + [rows[5].rsplit(" ", 1)[0]] + rows[6:]),
+             "value-nan": motion_text(n, 0.0166667, row_with("nan")),
+             "value-inf": motion_text(n, 0.0166667, row_with("inf")),
+             "value-1e400": motion_text(n, 0.0166667, row_with("1e400"))}
+    for name, text in cases.items():
+        (src / f"{name}.bvh").write_text(text)
+    (src / "bom.bvh").write_bytes(b"\xef\xbb\xbf" + good.encode())
+    (src / "latin-1.bvh").write_bytes(good.replace("JOINT lhipjoint", "JOINT lhipjoint\u00e9", 1).encode("latin-1"))
+    return sorted(cases), ["bom", "good", "latin-1"]
+
+
+def test_library_over_hostile_bvhs_fails_each_with_the_cores_line(bpy, tmp_path, folder_state):
+    """Issue 30: 14 of 31 hostile BVHs failed with Blender's importer traceback in the index (26 on
+    stderr), and BVHs the core refuses (NaN, Frame Time 0, more Frames: than rows) were "ok". Now
+    the core's reader decides for both paths: each bad file is its failed line, the core's own
+    message; a BOM or latin-1 file is read; no traceback anywhere."""
+    import subprocess
+    import sys
+    from conftest import REPO
+    from bs_segment.errors import MotionFileError
+    from bs_segment.io.bvh import read_bvh
+    from bs_segment.library import read_index
+    src, out = tmp_path / "src", tmp_path / "out"
+    src.mkdir()
+    bad, good = _hostile_bvhs(src)
+    before = folder_state(src)
+    env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
+    r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
+                        "--out", str(out), "-q"], capture_output=True, text=True, env=env, cwd=str(tmp_path), timeout=900)
+    assert r.returncode == 1, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "Traceback" not in r.stdout
+    index = read_index(out / "index.jsonl")
+    assert sorted(index) == sorted(f"{n}.bvh" for n in bad + good)
+    for name in bad:
+        with pytest.raises(MotionFileError) as core:
+            read_bvh(src / f"{name}.bvh")
+        assert (index[f"{name}.bvh"]["status"], index[f"{name}.bvh"]["error"]) == ("failed", str(core.value)), name
+    for name in good:
+        assert index[f"{name}.bvh"]["status"] == "ok" and (out / f"{name}.blend").is_file(), name
+    assert folder_state(src) == before
+
+
+
+@pytest.mark.parametrize("where", ["blend", "import"])
+def test_batch_a_fifo_is_said_as_a_fifo(ext, tmp_path, monkeypatch, folder_state, where):
+    """Issue 30: a FIFO given as the .blend file or in --import was "no such file"."""
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo(tmp_path / "pipe.blend" if where == "blend" else tmp_path / "pipe_01.amc")
+    (tmp_path / "pipe.asf").write_text(_ASF)
+    before = folder_state(tmp_path)
+    err = io.StringIO()
+    argv = ["pipe.blend"] if where == "blend" else ["--import", "pipe_01.amc", "--dry-run"]
+    assert ext.operators.batch.run_batch(argv, out=io.StringIO(), err=err) == 2
+    name = "pipe.blend" if where == "blend" else f"{tmp_path}/pipe_01.amc"
+    assert err.getvalue() == f"bs_segment: error: {name}: is a FIFO, not a regular file\n"
+    assert folder_state(tmp_path) == before

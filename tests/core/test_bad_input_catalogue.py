@@ -225,6 +225,25 @@ CASES = [
      ["segment", "t_01.amc"], "{folder}/t.asf:6: :units length must be a positive number, got 0"),
     ("asf-bone-length-negative", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length -5"))),
      ["segment", "t_01.amc"], "{folder}/t.asf:18: bone length must be 0 or more, got -5"),
+    # issue 30: a picture is a file
+    ("svg-is-stdout", _take, ["segment", "take.csv", "--fps", "30", "--svg", "-"],
+     "--svg -: a picture is written to a file, not to standard output: give a file name"),
+    ("demo-svg-is-stdout", None, ["demo", "--svg", "-"],
+     "--svg -: a picture is written to a file, not to standard output: give a file name"),
+    # issue 30: ground-truth windows no take has
+    *[(f"ground-truth-window-{k}", _both(_take, _write("gt.txt", f"86 01\nwalk {w}\nend 179 179 179\n")),
+       ["evaluate", "take.csv", "--fps", "30", "--ground-truth", "gt.txt"], f"gt.txt:2: {why} in 'walk {w}'")
+      for k, w, why in (("reversed", "90 60 30", "the window ends before it starts (90 > 30)"),
+                        ("negative", "-5 0 5", "frames must be 0 or more"),
+                        ("1e23", "50 60 100000000000000000000000",
+                         "frame 100000000000000000000000 is past any take (at most 864000000)"))],
+    # issue 30: values too large, said with their file and line
+    ("bvh-value-1e300", _write("a.bvh", BVH.replace("11 21 31", "11 1e300 31")), ["segment", "a.bvh"],
+     "a.bvh:29: frame row holds 1e+300, too large to compare (at most 1e+15): rescale the data"),
+    ("amc-value-1e30", lambda f: _acclaim(f, amc_text().replace("hip 2 4 6", "hip 2 1e30 6")),
+     ["segment", "t_01.amc"], "t_01.amc:10: bone 'hip': 1e30 is too large to compare (at most 1e+15): rescale the data"),
+    ("asf-bone-length-1e308", lambda f: (_acclaim(f), (f / "t.asf").write_text(ASF.replace("length 5", "length 1e308"))),
+     ["segment", "t_01.amc"], "{folder}/t.asf:18: bone length must be at most 1e+06, got 1e308"),
     # already handled before issue 12
     ("no-such-file", None, ["segment", "nope.amc"], "nope.amc: no such file"),
     ("unsupported-extension", _write("take.txt", "1,2\n"), ["segment", "take.txt", "--fps", "30"],
@@ -519,3 +538,13 @@ def test_ctrl_c_while_the_modules_load_is_one_line(tmp_path, delay):
     if proc.returncode == 0:
         pytest.skip(f"the run ended before the signal at {delay} s")
     assert (proc.returncode, err) == (130, "error: interrupted\n")
+
+
+def test_a_utf8_byte_order_mark_is_read_not_refused(tmp_path):
+    """Issue 30: a BVH saved with a byte-order mark (Windows editors) was refused at its first
+    line; it reads as the same file without it (so do the other text readers)."""
+    from bs_segment.io.bvh import read_bvh
+    (tmp_path / "plain.bvh").write_text(BVH)
+    (tmp_path / "bom.bvh").write_bytes(b"\xef\xbb\xbf" + BVH.encode())
+    a, b = read_bvh(tmp_path / "plain.bvh"), read_bvh(tmp_path / "bom.bvh")
+    assert np.array_equal(a.values, b.values) and a.channels == b.channels and a.fps == b.fps

@@ -61,6 +61,12 @@ def _owned(folder):
     (folder / "out" / "index.jsonl").write_text(OWNED)
 
 
+def _lock_only(folder):
+    """An output folder holding only the lock a run left (stale: no run holds it)."""
+    (folder / "out").mkdir()
+    (folder / "out" / ".bs_segment-library.lock").write_text("")
+
+
 def _link(name, target):
     return lambda f: os.symlink(target, f / name)
 
@@ -109,6 +115,12 @@ REFUSED = [
      [], "--out {folder}/out: its index.jsonl is not a regular file: " + REFUSAL),
     ("lock-is-a-fifo", _both(_owned, lambda f: os.mkfifo(f / "out" / ".bs_segment-library.lock")),
      [], "--out {folder}/out: its .bs_segment-library.lock is not a regular file: " + REFUSAL),
+    # issue 30: a stale lock vouches for nothing but itself and the library's temporary files
+    ("stale-lock-beside-a-foreign-index", lambda f: (_lock_only(f), (f / "out" / "index.jsonl").write_text('{"a": 1}\n')),
+     [], "--out {folder}/out: its index.jsonl is not the library's (no bs_segment.library/1 line): " + REFUSAL),
+    ("stale-lock-beside-stray-files", lambda f: (_lock_only(f), (f / "out" / "notes.txt").write_text("mine\n")),
+     [], "--out {folder}/out: holds files the library did not write (no index.jsonl): give an empty folder or one an "
+         "earlier run wrote"),
     ("out-is-a-file", lambda f: (f / "out").write_text("x"), [], "--out {folder}/out: not a folder"),
     ("asf-is-a-fifo", lambda f: os.mkfifo(f / "p.asf"), ["--asf", "p.asf"], "--asf p.asf: is a FIFO, not a regular file"),
     *[(f"max-memory-{v or 'empty'}", None, [f"--max-memory={v}"], f"--max-memory {v!r}: give a size like 4G or 512M")
@@ -336,7 +348,8 @@ def test_a_cluster_that_cannot_be_reached_is_one_line_within_the_timeout(case, c
     status, out, err = _library(capsys, *args)
     shown = timeout or "10"
     assert (status, out) == (2, "")
-    assert err == (f"error: --dask ucx://1.2.3.4:1: cannot reach the scheduler within {shown} s "
+    # refused at once (issue 30: it said "within 10 s" after 0.6 s)
+    assert err == ("error: --dask ucx://1.2.3.4:1: cannot reach the scheduler (refused at once, before the timeout) "
                    "(RuntimeError: ucx is not installed: cannot make a connector)\n")
     assert fake_dask.seen == [("ucx://1.2.3.4:1", f"{shown}s")]
     assert folder_state(case) == before
@@ -454,3 +467,194 @@ def test_the_fork_server_ends_quietly_when_the_runner_is_gone(error, printed):
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
     assert r.returncode == 1
     assert ("Traceback" in r.stderr) == printed, r.stderr
+
+
+# -- issue 30: a full disk, a stale lock --------------------------------------------------------------
+
+def _full_disk(monkeypatch, over):
+    """Every output file of more than ``over`` bytes fails to be written (its fsync: ENOSPC), as on a
+    disk with room for the small files only (``over=0``: none). Injected in this process (the runner
+    writes every file of --out itself), which works for any user on any file system."""
+    import errno
+    real = os.fsync
+
+    def fsync(fd):
+        if os.fstat(fd).st_size > over:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd)
+    monkeypatch.setattr(os, "fsync", fsync)
+
+
+def test_a_full_disk_is_a_failed_line_per_report_and_exit_1(case, capsys, monkeypatch, folder_state):
+    """The reports do not fit, the index does: each take is its failed line, the index is whole."""
+    before = folder_state(case / "lib")
+    with monkeypatch.context() as m:
+        _full_disk(m, 8000)
+        status, out, err = _library(capsys)
+    assert (status, err) == (1, "")
+    problems = []
+    entries = read_index(case / "out" / "index.jsonl", problems)
+    assert problems == [] and sorted(entries) == TAKES
+    for t in TAKES:
+        why = f"report {case}/out/{t}.json: cannot be written (No space left on device)"
+        assert entries[t]["error"] == why and f"failed {t}: {why}" in out
+    assert sorted(p.name for p in (case / "out").iterdir()) == [".bs_segment-library.lock", "behaviors.csv", "clips.csv",
+                                                               "index.jsonl", "vocabulary.jsonl"]
+    assert folder_state(case / "lib") == before
+
+
+def test_a_disk_with_no_room_at_all_is_one_error_line_and_the_next_run_goes_on(case, capsys, monkeypatch):
+    """Not even the index of the failed takes fits: one error line, exit 1 (not 2: the run was
+    made), --out holds the lock and the index of no take written before the work (an empty file
+    takes no room); once there is room the next run does the work."""
+    with monkeypatch.context() as m:
+        _full_disk(m, 0)
+        status, out, err = _library(capsys)
+    assert status == 1
+    assert err == (f"error: index {case}/out/index.jsonl: cannot be written (No space left on device): the reports "
+                   "written are in --out; run again once there is room\n")
+    assert sorted(os.listdir(case / "out")) == [".bs_segment-library.lock", "index.jsonl"]
+    assert (case / "out" / "index.jsonl").read_bytes() == b""
+    assert _library(capsys)[::2] == (0, "")
+    assert sorted(read_index(case / "out" / "index.jsonl")) == TAKES
+
+
+def test_a_stale_lock_alone_is_the_librarys_folder(case, capsys):
+    _lock_only(case)
+    assert _library(capsys) [0] == 0
+    assert sorted(read_index(case / "out" / "index.jsonl")) == TAKES
+
+
+# -- issue 30: tracebacks left ------------------------------------------------------------------------
+
+def test_a_deeply_nested_index_line_is_a_warning_not_a_recursion_error(case, finished, capsys):
+    shutil.copytree(finished, case / "out")
+    index = case / "out" / "index.jsonl"
+    index.write_text(index.read_text() + "[" * 100000 + "\n")
+    status, out, err = _library(capsys)
+    assert status == 0
+    assert err.splitlines() == [f"warning: {case}/out/index.jsonl: 1 line not as the library wrote it (line 3: not "
+                                "JSON): dropped, its take is read from its report or done again"]
+    assert sorted(read_index(index)) == TAKES
+
+
+def test_a_behaviour_table_field_longer_than_csv_reads_is_given_again(case, finished, capsys):
+    """A behaviors.csv of the library's whose field is over csv's 131,072 characters: the rerun
+    gives the names again (from clips.csv), no _csv.Error."""
+    shutil.copytree(finished, case / "out")
+    table = case / "out" / "behaviors.csv"
+    table.write_text(table.read_text() + "x" * 200_000 + ",90,1,1,1.0,,90_01.amc,0\n")
+    status, out, err = _library(capsys)
+    assert (status, err) == (0, "")
+    assert "x" * 1000 not in table.read_text()
+    assert table.read_text() == (finished / "behaviors.csv").read_text()
+
+
+def _vocab_edit(change, n=0):
+    def edit(lines):
+        e = json.loads(lines[n])
+        change(e)
+        return lines[:n] + [json.dumps(e)] + lines[n + 1:]
+    return edit
+
+
+SIMILAR_DAMAGED = [
+    ("embedding-text", _vocab_edit(lambda e: e.update(embedding="x")), "embedding 'x'"),
+    ("embedding-one-value", _vocab_edit(lambda e: e.update(embedding=[1]), 1),
+     "an embedding of 1 values, its skeleton's have {width}"),
+    ("no-skeleton", _vocab_edit(lambda e: e.pop("skeleton")), "no skeleton"),
+    ("no-take", _vocab_edit(lambda e: e.pop("take")), "no take"),
+    ("clip-text", _vocab_edit(lambda e: e.update(clip="0")), "clip '0'"),
+    ("nested-deep", lambda lines: ["[" * 100000] + lines[1:], "not JSON"),
+    ("integer-1e400", lambda lines: [lines[0].replace('"embedding": [', '"embedding": [1' + "0" * 400 + ", ", 1)]
+     + lines[1:], "an embedding value that is not a finite number"),
+    ("embedding-nan", _vocab_edit(lambda e: e["embedding"].__setitem__(0, float("nan"))),
+     "an embedding value that is not a finite number"),
+]
+
+
+@pytest.mark.parametrize("edit, why", [c[1:] for c in SIMILAR_DAMAGED], ids=[c[0] for c in SIMILAR_DAMAGED])
+def test_similar_on_a_damaged_vocabulary_is_one_line(case, finished, capsys, folder_state, edit, why):
+    shutil.copytree(finished, case / "out")
+    vocab = case / "out" / "vocabulary.jsonl"
+    lines = vocab.read_text().splitlines()
+    width = len(json.loads(lines[0])["embedding"])
+    changed = edit(lines)
+    n = next(k for k, (a, b) in enumerate(zip(changed, lines), start=1) if a != b)
+    vocab.write_text("\n".join(changed) + "\n")
+    before = folder_state(case)
+    status = cli.main(["similar", "out", "90_02.amc", "0"])
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    assert err.splitlines() == [f"error: out/vocabulary.jsonl: line {n} is not the library's vocabulary "
+                                f"({why.format(width=width)})"]
+    assert folder_state(case) == before
+
+
+def test_similar_with_no_other_take_of_the_skeleton_says_so(case, finished, capsys):
+    shutil.copytree(finished, case / "out")
+    vocab = case / "out" / "vocabulary.jsonl"
+    vocab.write_text("".join(line + "\n" for line in vocab.read_text().splitlines()
+                             if json.loads(line)["take"] == "90_01.amc"))
+    skeleton = json.loads(vocab.read_text().splitlines()[0])["skeleton"]
+    assert cli.main(["similar", "out", "90_01.amc", "0"]) == 0
+    out, err = capsys.readouterr()
+    assert out == "take,clip,start,end,seconds,distance,library_behavior\n"
+    assert err == f"warning: no other take of skeleton {skeleton} in out: no clip to compare with\n"
+
+
+@pytest.mark.parametrize("stderr", ["closed", "/dev/full"])
+def test_the_progress_line_on_a_closed_or_full_stderr_does_not_end_the_run(source, tmp_path, stderr):
+    """``library ... 2>&-`` or ``2>/dev/full``: the progress cannot be shown; every take is still done."""
+    out = tmp_path / "out"
+    redirect = "2>&-" if stderr == "closed" else "2>/dev/full"
+    r = subprocess.run(["sh", "-c", f'exec "{sys.executable}" -m bs_segment library "{source}" --out "{out}" {redirect}'],
+                       capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.startswith(f"library {out}: 2 segmented, 0 skipped, 0 failed in ")
+    assert sorted(read_index(out / "index.jsonl")) == TAKES
+
+
+@pytest.mark.parametrize("delay", [0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0])
+def test_ctrl_c_to_the_whole_group_early_in_a_run_is_one_line(source, tmp_path, delay):
+    """Ctrl-C at the terminal reaches every process of the group: while the fork server still
+    imported its modules it died with a KeyboardInterrupt and the runner with an EOFError (issue
+    30, 3 of 7 delays). At every delay now: exit 130, the one line, and a next run that finishes."""
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    argv = [sys.executable, "-m", "bs_segment", "library", str(source), "--out", str(out), "--quiet"]
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            start_new_session=True)
+    time.sleep(delay)
+    os.killpg(proc.pid, signal.SIGINT)
+    out_text, err = proc.communicate(timeout=120)
+    if proc.returncode == 0 or (err == "" and out_text.startswith("library ") and " 0 failed " in out_text):
+        # done before the signal, or done and exiting when it came (the default action then ends it)
+        pytest.skip(f"the run ended before the signal at {delay} s")
+    # 130, or (rarely, a Ctrl-C dispatched while the modules load) the death by SIGINT itself,
+    # which a shell shows as 130 too; either way the one line and no traceback
+    assert proc.returncode in (130, -signal.SIGINT)
+    assert err in ("error: interrupted\n", "error: interrupted: finished takes are in the index; run again to go on\n")
+    r = subprocess.run(argv, capture_output=True, text=True, env=env)
+    assert (r.returncode, r.stderr) == (0, "")
+    assert sorted(read_index(out / "index.jsonl")) == TAKES
+
+
+def test_an_empty_out_is_refused_not_the_current_folder(case, capsys, folder_state):
+    before = folder_state(case)
+    status = cli.main(["library", "lib", "--out", "", "--quiet"])
+    out, err = capsys.readouterr()
+    assert (status, out) == (2, "")
+    assert err == "error: --out '' names no folder: give one (. for the current folder) (try --help)\n"
+    assert folder_state(case) == before
+
+
+def test_an_output_folder_inside_the_sources_holds_no_take_for_later_runs(case, capsys):
+    """``library lib --out lib/out``, then ``library lib --out other``: lib/out's clips.csv and
+    behaviors.csv were read as array takes and failed; another library's output folder is skipped."""
+    assert cli.main(["library", "lib", "--out", "lib/out", "--quiet"]) == 0
+    capsys.readouterr()
+    assert cli.main(["library", "lib", "--out", "other", "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and "2 segmented, 0 skipped, 0 failed" in out
+    assert sorted(read_index(case / "other" / "index.jsonl")) == TAKES
