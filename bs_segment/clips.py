@@ -8,6 +8,7 @@ cheaply together than apart are one behaviour, named by the key word covering mo
 
 from __future__ import annotations
 
+import bisect
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,8 +58,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
         return cuts
 
     def clips(cuts):
-        coarse_bounds = [0] + [min(max(1, int(round(c / step))), phi.shape[0] - 1) for c in cuts] + [phi.shape[0]]
-        return _segments_and_behaviors(n, cuts, group_clips(phi, coarse_bounds, penalty=penalty), labels, stretches)
+        return _segments_and_behaviors(n, cuts, _grouped(phi, cuts, step, penalty), labels, stretches)
 
     path = []
     if given is not None:
@@ -82,6 +82,20 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
                 path.append(PathStep(k, costs[k], step_cuts, *clips(step_cuts)))
     segments, behaviors = clips(cuts)
     return segments, behaviors, path
+
+
+def _grouped(phi, cuts, step, penalty):
+    """Behaviour id of each clip between ``cuts`` (source rows), grouped at the analysis rate
+    (``change_points.group_clips``). A clip shorter than one analysis sample (cuts given a frame
+    apart, or on the take's last frames) has no samples of its own: it goes with the clip whose
+    samples it lies in. Ids count 0, 1, ... in order of first appearance."""
+    na = phi.shape[0]
+    coarse = [0] + [min(max(1, int(round(c / step))), na - 1) for c in cuts] + [na]
+    bounds = sorted(set(coarse))
+    ids = group_clips(phi, bounds, penalty=penalty)
+    per_clip = [ids[min(bisect.bisect_right(bounds, a) - 1, len(ids) - 1)] for a in coarse[:-1]]
+    order = {}
+    return [order.setdefault(i, len(order)) for i in per_clip]
 
 
 @dataclass(frozen=True)

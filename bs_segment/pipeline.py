@@ -140,6 +140,11 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
         p["min_segment_seconds"] = min(p["min_segment_seconds"], n / motion.fps / (2 * (p["n_cuts"] + 1)))
     X, names = pose_features(motion, rotation=p["rotation"], bones=p["bones"])
     step = analysis_step(motion.fps, p["analysis_fps"])
+    if p["n_cuts"] and "min_segment_seconds" not in params and p["n_cuts"] >= (n + step - 1) // step:
+        # the shortest clip gave way to the count: say what the take has room for, not how short
+        raise ParameterError(f"n_cuts={p['n_cuts']}: the take has room for at most {(n + step - 1) // step - 1} cuts "
+                             f"({n / motion.fps:.1f} s analysed at {motion.fps / step:g} fps, one clip per analysis "
+                             "sample at the most)")
     if (n + step - 1) // step < MIN_ANALYSIS_SAMPLES:
         raise MotionError(f"too few frames to segment: {n} frames give {(n + step - 1) // step} analysis samples "
                           f"(need at least {MIN_ANALYSIS_SAMPLES})")

@@ -74,9 +74,11 @@ def marker_cuts(obj, scene, summary):
     """The cut frames the markers now say, timeline and pose markers read together: a cut
     stays where both sets still have its marker; a cut whose marker was moved away or deleted
     in either set is gone; every frame a cut marker was moved to, or a marker was added at
-    since the last write, in either set, is a cut (the user's markers from before are not)."""
+    since the last write, in either set, is a cut (the user's markers from before are not). A
+    marker on the action's first or last frame is no cut: the clip it would start has no frame
+    before it, or one frame, and a strip ends a frame after its start (past the action's end)."""
     lo, hi = int(summary["frame_start"]), int(summary["frame_end"])
-    now = {kind: {int(m.frame) for m in ms.markers if ms.says_cut(m) and lo < int(m.frame) <= hi}
+    now = {kind: {int(m.frame) for m in ms.markers if ms.says_cut(m) and lo < int(m.frame) < hi}
            for kind, ms in _marker_sets(obj, scene, summary).items()}
     cuts, tl, pose = set(summary["cuts"]), now["timeline"], now["pose"]
     return sorted((cuts & tl & pose) | (tl - cuts) | (pose - cuts))

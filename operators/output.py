@@ -53,6 +53,18 @@ def remember_names(summary):
     return summary
 
 
+#: Bytes of a name Blender keeps (``MAX_NAME`` 64, with its terminating zero).
+MAX_NAME_BYTES = 63
+
+
+def fit_name(name):
+    """``name`` as Blender would keep it: at most :data:`MAX_NAME_BYTES` bytes of UTF-8, never
+    half a character, trailing spaces dropped; so the stored results say the name the tracks
+    and markers show."""
+    data = str(name).encode("utf-8")[:MAX_NAME_BYTES]
+    return data.decode("utf-8", errors="ignore").rstrip()
+
+
 def strip_name(behavior_name_, k):
     return f"{behavior_name_} clip {k}"
 
@@ -356,7 +368,7 @@ def rename_behavior(obj, number, new_name):
     action = obj.animation_data.action if obj.animation_data else None
     summary = load_summary(action) if action is not None else None
     beh = next((b for b in (summary or {}).get("behaviors", []) if b["number"] == number), None)
-    new_name = " ".join(str(new_name).split())
+    new_name = fit_name(" ".join(str(new_name).split()))
     if beh is None or not new_name or new_name == beh["name"]:
         return beh["name"] if beh else None
     old = beh["name"]

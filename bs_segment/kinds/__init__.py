@@ -239,8 +239,9 @@ def clip_measures(take, start, end, cycle_seconds=None):
     """Measures of source rows ``start..end`` (inclusive) of a take (``_Take``): a dict."""
     b = take.body
     L, fps = b.leg, b.fps
-    a = min(start // b.step, take.pelvis.size - 1)
-    z = max(a + 2, min(end // b.step + 1, take.pelvis.size))
+    size = take.pelvis.size
+    a = min(start // b.step, size - 1)
+    z = min(max(a + 2, min(end // b.step + 1, size)), size)   # two samples at least, inside the take
     a = max(0, min(a, z - 2))
     half = max(1, int(round(WINDOW_SECONDS * fps / 2)))
     d, dt = _windowed(take.flat, a, z, half)

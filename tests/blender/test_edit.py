@@ -344,3 +344,28 @@ def test_edit_operators_need_a_segmentation(fresh, truth_take):
                bpy.ops.bsseg.copy_behavior_string):
         with pytest.raises(RuntimeError, match="Segment the action first"):
             op()
+
+
+def test_a_name_longer_than_blender_keeps_is_stored_as_blender_keeps_it(segmented):
+    """A name over Blender's 63 bytes (here with two-byte letters): the stored summary, the clip
+    list, the track and the markers all say the same name, the one Blender keeps (whole letters)."""
+    bpy, obj, action = segmented
+    obj.bs_segment_clips[0].name = "Gehen über den Flur " * 6
+    beh = next(b for b in _summary(action)["behaviors"] if b["number"] == 1)
+    name = beh["name"]
+    assert len(name.encode("utf-8")) <= 63 and name.startswith("Gehen über den Flur Gehen") and beh["custom"]
+    assert name in {t.name for t in su.own_tracks(obj)}
+    starts = {c[0] for c in beh["clips"]} - {_summary(action)["frame_start"]}
+    assert {m.frame for m in su.own_markers(bpy.context.scene.timeline_markers) if m.name == name} == starts
+    assert [c.name for c in obj.bs_segment_clips if c.number == 1] == [name] * len(beh["clips"])
+
+
+def test_a_marker_on_the_last_frame_is_no_cut_and_no_strip_passes_the_end(segmented):
+    bpy, obj, action = segmented
+    summary = _summary(action)
+    cuts, end = summary["cuts"], summary["frame_end"]
+    bpy.context.scene.timeline_markers.new("F_end", frame=end)
+    action.pose_markers.new("F_end").frame = end
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}
+    assert _summary(action)["cuts"] == cuts
+    assert max(int(s.frame_end) for t in su.own_tracks(obj) for s in t.strips) == end

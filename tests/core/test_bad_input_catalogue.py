@@ -168,8 +168,8 @@ CASES = [
     ("n-cuts-negative", _take, ["segment", "take.csv", "--fps", "30", "--n-cuts", "-1"],
      "n_cuts must be >= 0, got -1"),
     ("n-cuts-too-many", _take, ["segment", "take.csv", "--fps", "30", "--n-cuts", "500"],
-     "n_cuts=500 needs 501 clips of at least 0.00599 s (min_segment_seconds): the take lasts 6.0 s, "
-     "room for at most 89 cuts"),
+     "n_cuts=500: the take has room for at most 89 cuts (6.0 s analysed at 15 fps, one clip per analysis "
+     "sample at the most)"),
     ("n-cuts-too-many-for-the-floor", _take,
      ["segment", "take.csv", "--fps", "30", "--n-cuts", "500", "--min-segment-seconds", "3"],
      "n_cuts=500 needs 501 clips of at least 3 s (min_segment_seconds): the take lasts 6.0 s, "

@@ -61,3 +61,22 @@ def test_numpy_cuts_are_accepted(take):
     motion, truth = take
     r = bs.segment(motion, cuts=np.asarray(truth.cuts))
     assert r.cuts == list(truth.cuts)
+
+
+@pytest.mark.parametrize("cuts", [[1, 2], "last"])
+def test_clips_shorter_than_an_analysis_sample_go_with_the_clip_they_lie_in(take, cuts):
+    """Cuts a frame apart, or on the take's last frame (markers at frames 1, 2 or the last one):
+    no warning and no NaN cost; each such clip is a clip of its own that takes the behaviour of
+    the analysis sample it lies in, and behaviours count 0, 1, ... in order."""
+    import warnings
+
+    motion, _truth = take
+    cuts = [1, 2] if cuts == [1, 2] else [600, motion.n_frames - 1]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r = bs.segment(motion, cuts=cuts)
+    assert r.cuts == cuts and len(r.segments) == 3
+    ids = [s.behavior for s in r.segments]
+    assert ids[0] == 0 and sorted(set(ids)) == list(range(max(ids) + 1))
+    tiny = 0 if cuts == [1, 2] else 2                               # the one-frame clip's neighbour
+    assert ids[tiny] == ids[1]
