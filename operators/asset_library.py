@@ -42,11 +42,14 @@ def _rows(path):
 
 
 def _ours(line):
-    """Whether a catalogue line is one this module writes (its id is derived from its path)."""
+    """Whether a catalogue line is one this module writes: its id is derived from its skeleton and
+    library behaviour, the last word of its name (``Walk L3`` or ``L3``: the kind may change, the id
+    does not)."""
     uid, _, rest = line.partition(":")
     path = rest.partition(":")[0]
     skeleton, _, name = path.rpartition("/")
-    return bool(skeleton) and uid.strip() == catalog_id(skeleton, name)
+    label = name.rsplit(" ", 1)[-1]
+    return bool(skeleton) and uid.strip() in (catalog_id(skeleton, label), catalog_id(skeleton, name))
 
 
 def _users_catalogs(path):
