@@ -174,15 +174,19 @@ def _rig_name(obj):
 
 
 def _entry_for(rec, obj, action):
-    """The rig entry of ``obj``: by its full name, else (a renamed rig) the entry of a rig that
-    no longer exists whose tracks ``obj`` holds; that entry then takes the new name."""
+    """The rig entry of ``obj``: by its full name, else the entry of a rig that no longer holds
+    its recorded tracks on this action while ``obj`` does; that entry then takes ``obj``'s name.
+    That rig was renamed (it no longer exists by that name), or ``obj`` is its duplicate with a
+    duplicated action (Shift+D copies the tracks, the action and this record: the original's
+    tracks play the original action, the copy's this one)."""
     entry = next((r for r in rec["rigs"] if r["object"] == _rig_name(obj)), None)
     if entry is not None:
         return entry
     import bpy
-    names = {o.name_full for o in bpy.data.objects}
     for r in rec["rigs"]:
-        if r["object"] not in names and _match_tracks(obj, action, r["tracks"])[0]:
+        other = bpy.data.objects.get(r["object"])
+        if _match_tracks(obj, action, r["tracks"])[0] and (
+                other is None or not _match_tracks(other, action, r["tracks"])[0]):
             r["object"] = _rig_name(obj)
             return r
     return None
@@ -194,6 +198,28 @@ def _alive(entry, action, objects):
     if entry["object"] in names:
         return True
     return any(_match_tracks(o, action, entry["tracks"])[0] for o in objects if o.animation_data is not None)
+
+
+def _own_id(action, rec):
+    """``rec`` with an id of its own when ``action`` is a duplicate (Shift+D of a rig copies its
+    action, this record and its id; the scene's timeline markers recorded under that id are the
+    original's): the copy is the action none of whose recorded rigs plays its recorded tracks
+    from it, while another action of the same id is played so. Written back when changed."""
+    import bpy
+    twins = [a for a in bpy.data.actions if a != action and ACTION_KEY in a]
+    def holds(act):
+        return any((o := bpy.data.objects.get(r["object"])) is not None and _match_tracks(o, act, r["tracks"])[0]
+                   for r in rec["rigs"])
+    for other in twins:
+        try:
+            theirs = read_action_record(other)
+        except RecordError:
+            continue
+        if theirs and theirs["id"] == rec["id"] and holds(other) and not holds(action):
+            rec["id"] = uuid.uuid4().hex
+            _write_action_record(action, rec, keep=True)
+            break
+    return rec
 
 
 def _match_tracks(obj, action, rec_tracks):
@@ -404,6 +430,7 @@ def clear_rig(obj, bpy_data, *, keep_action=None, results_keys=()):
         except RecordError as exc:
             removal.unreadable.append(f"{exc}: nothing it names was removed")
             continue
+        rec = _own_id(act, rec)
         entry = _entry_for(rec, obj, act)
         if entry is None and act != keep_action:
             continue
@@ -470,7 +497,7 @@ def record_output(obj, scene, action, *, tracks, pose_markers, timeline_markers)
 
     ``tracks``: NLA tracks (their strips are recorded); the markers: the new marker objects.
     """
-    rec = _fresh_record(action)
+    rec = _own_id(action, _fresh_record(action))
     entry = _entry_for(rec, obj, action)
     if entry is None:
         entry = {"object": _rig_name(obj), "tracks": []}
