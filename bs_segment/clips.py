@@ -20,7 +20,7 @@ from .errors import ParameterError
 from .features import body_features
 
 __all__ = ["kernel_segments", "PathStep", "cut_features", "joint_groups", "cut_price", "MAX_CLIP_SECONDS",
-           "SPREAD_SECONDS", "PATH_MAX_SAMPLES"]
+           "SPREAD_SECONDS", "PATH_MAX_SAMPLES", "PATH_MAX_WORK"]
 
 
 def joint_groups(names):
@@ -39,7 +39,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     With ``path_span`` > 0 and the cuts searched, ``path`` lists the best segmentation of every
     count within ``path_span`` of the chosen one, fewest first, as :class:`PathStep` (placed and
     grouped the same way; cycles not measured), where the exact path is cheap
-    (:data:`PATH_MAX_SAMPLES`); otherwise it is empty."""
+    (:data:`PATH_MAX_SAMPLES`, :data:`PATH_MAX_WORK`); otherwise it is empty."""
     n, fps = X.shape[0], motion.fps
     Z, blocks, weights, bandwidths = cut_features(motion, X, groups, body_share=p["body_share"])
     phi, _ = kernel_features(Z[::step], blocks, weights, bandwidths=bandwidths)
@@ -75,7 +75,8 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
             coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size,
                                     max_size=max(2 * min_size, int(MAX_CLIP_SECONDS * afps)))
         cuts = placed(coarse)
-        if path_span > 0 and phi.shape[0] <= PATH_MAX_SAMPLES:
+        if path_span > 0 and phi.shape[0] <= PATH_MAX_SAMPLES and \
+                (len(coarse) + path_span + 1) * phi.shape[0] ** 2 / 2 <= PATH_MAX_WORK:
             costs, paths = cost_path(phi, min_size=min_size, max_cuts=len(coarse) + path_span)
             for k in range(max(0, len(coarse) - path_span), len(costs)):
                 step_cuts = cuts if k == len(coarse) else placed(paths[k])
@@ -111,8 +112,10 @@ class PathStep:
 
 
 #: The exact path of counts (``change_points.cost_path``) is found for takes of at most this many
-#: analysis samples (about 5.5 min at 15 fps); its work grows with the square of the take.
+#: analysis samples (about 5.5 min at 15 fps) and at most :data:`PATH_MAX_WORK` (counts times
+#: starts times ends) of dynamic programming; its work grows with the square of the take.
 PATH_MAX_SAMPLES = 5000
+PATH_MAX_WORK = 1e9
 
 
 def _segments_and_behaviors(n, cuts, ids, labels, stretches):

@@ -408,3 +408,16 @@ def test_the_posture_preset_cuts_where_the_body_changes_not_where_a_gesture_does
     assert len(default) == 2 and abs(default[0] - 1200) <= 60 and abs(default[1] - 2400) <= 60
     posture = bs.segment(m, preset="posture").cuts
     assert len(posture) == 1 and abs(posture[0] - 2400) <= 30
+
+
+def test_the_path_is_kept_only_where_its_work_is_bounded(monkeypatch):
+    """segment(path=True) keeps the path of counts around the chosen one (the chosen step's cuts
+    are the result's); past clips.PATH_MAX_WORK it keeps none and the cuts are the same."""
+    from bs_segment import clips
+
+    motion, _truth = bs.make_synthetic_take(seed=2, sequence=[0, 1, 2, 0])
+    r = bs.segment(motion, path=True)
+    assert [st.n_cuts for st in r.path] == list(range(0, 14)) and r.at_count(3).cuts == r.cuts
+    monkeypatch.setattr(clips, "PATH_MAX_WORK", 1.0)
+    again = bs.segment(motion, path=True)
+    assert again.path == [] and again.at_count(3) is None and again.cuts == r.cuts
