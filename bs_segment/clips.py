@@ -20,7 +20,7 @@ from .errors import ParameterError
 from .features import body_features
 
 __all__ = ["kernel_segments", "PathStep", "cut_features", "joint_groups", "cut_price", "MAX_CLIP_SECONDS",
-           "SPREAD_SECONDS", "PATH_MAX_SAMPLES", "PATH_MAX_WORK"]
+           "SPREAD_SECONDS", "PATH_MAX_WORK", "path_work"]
 
 
 def joint_groups(names):
@@ -39,7 +39,7 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
     With ``path_span`` > 0 and the cuts searched, ``path`` lists the best segmentation of every
     count within ``path_span`` of the chosen one, fewest first, as :class:`PathStep` (placed and
     grouped the same way; cycles not measured), where the exact path is cheap
-    (:data:`PATH_MAX_SAMPLES`, :data:`PATH_MAX_WORK`); otherwise it is empty."""
+    (:data:`PATH_MAX_WORK`); otherwise it is empty."""
     n, fps = X.shape[0], motion.fps
     Z, blocks, weights, bandwidths = cut_features(motion, X, groups, body_share=p["body_share"])
     phi, _ = kernel_features(Z[::step], blocks, weights, bandwidths=bandwidths)
@@ -75,13 +75,15 @@ def kernel_segments(motion, X, step, p, labels, stretches, given=None, *, groups
             coarse = penalized_cuts(phi, penalty=penalty, min_size=min_size,
                                     max_size=max(2 * min_size, int(MAX_CLIP_SECONDS * afps)))
         cuts = placed(coarse)
-        if path_span > 0 and phi.shape[0] <= PATH_MAX_SAMPLES and \
-                (len(coarse) + path_span + 1) * phi.shape[0] ** 2 / 2 <= PATH_MAX_WORK:
-            costs, paths = cost_path(phi, min_size=min_size, max_cuts=len(coarse) + path_span)
-            for k in range(max(0, len(coarse) - path_span), len(costs)):
-                step_cuts = cuts if k == len(coarse) else placed(paths[k])
-                path.append(PathStep(k, costs[k], step_cuts, *clips(step_cuts)))
     segments, behaviors = clips(cuts)
+    if given is None and path_span > 0 and path_work(phi, len(coarse) + path_span) <= PATH_MAX_WORK:
+        costs, paths = cost_path(phi, min_size=min_size, max_cuts=len(coarse) + path_span)
+        for k in range(max(0, len(coarse) - path_span), len(costs)):
+            if k == len(coarse):            # the chosen count: the result itself
+                path.append(PathStep(k, costs[k], cuts, segments, behaviors))
+            else:
+                k_cuts = placed(paths[k])
+                path.append(PathStep(k, costs[k], k_cuts, *clips(k_cuts)))
     return segments, behaviors, path
 
 
@@ -111,11 +113,17 @@ class PathStep:
     behaviors: list
 
 
-#: The exact path of counts (``change_points.cost_path``) is found for takes of at most this many
-#: analysis samples (about 5.5 min at 15 fps) and at most :data:`PATH_MAX_WORK` (counts times
-#: starts times ends) of dynamic programming; its work grows with the square of the take.
-PATH_MAX_SAMPLES = 5000
-PATH_MAX_WORK = 1e9
+#: The exact path of counts (``change_points.cost_path``) is found while its work
+#: (:func:`path_work`, multiply-adds) is at most this: a few seconds; a 5-minute take with 30-40
+#: cuts at 15 fps keeps it, an hour does not.
+PATH_MAX_WORK = 4e9
+
+
+def path_work(phi, max_cuts):
+    """Multiply-adds of ``change_points.cost_path`` on ``phi`` up to ``max_cuts`` cuts: for every
+    end and start, one clip cost (a product of the feature map's width) and one sum per count."""
+    n, width = phi.shape
+    return (max_cuts + 1 + width) * n * n / 2
 
 
 def _segments_and_behaviors(n, cuts, ids, labels, stretches):

@@ -108,8 +108,8 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     path : bool
         Also keep the best segmentation of every count within :data:`PATH_SPAN` of the chosen
         one (:attr:`Segmentation.path`), to step to fewer or more cuts without a new analysis
-        (the ``default`` and ``posture`` presets, cuts searched, takes of up to
-        ``clips.PATH_MAX_SAMPLES`` analysis samples).
+        (the ``default`` and ``posture`` presets, cuts searched, while the exact path's work is
+        at most ``clips.PATH_MAX_WORK``).
 
     Returns
     -------
