@@ -47,21 +47,10 @@ def _rig(bpy, ext, far):
     """A 31-bone rig keyed every frame for 600 frames, and one key at ``far`` on every rotation curve."""
     import numpy as np
 
+    from speed import new_rig  # bench/speed.py: the benches' rig
+
     bpy.ops.wm.read_homefile(use_empty=True)
-    scene = bpy.context.scene
-    scene.render.fps, scene.render.fps_base = 30, 1.0
-    arm = bpy.data.armatures.new("Rig")
-    obj = bpy.data.objects.new("Rig", arm)
-    scene.collection.objects.link(obj)
-    bpy.context.view_layer.objects.active = obj
-    bpy.ops.object.mode_set(mode='EDIT')
-    root = None
-    for k in range(31):
-        eb = arm.edit_bones.new(f"b{k}")
-        eb.head, eb.tail = (0.0, 0.1 * k, 0.0), (0.0, 0.1 * k, 0.5)
-        eb.parent = root
-        root = root or eb
-    bpy.ops.object.mode_set(mode='OBJECT')
+    obj = new_rig(bpy, [f"b{k}" for k in range(31)], fps=30)
     for pb in obj.pose.bones:
         pb.rotation_mode = 'XYZ'
     action, _slot, curves = ext.operators.compat.new_action_for("Rig", "RigAction")

@@ -362,42 +362,47 @@ def run_child(spec):
     }
 
 
-def run_io_child(spec):
-    """Inside a pip-``bpy`` subprocess: build the armature (not timed), then time reading its
-    action, the core and writing the markers and strips."""
-    import bpy
-    import shutil
-    pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
-    (pkg / "behavior_string").symlink_to(REPO)  # the extension as a package, as Blender imports it
-    sys.path.insert(0, str(pkg))
-    try:
-        from behavior_string.operators import compat
-        from behavior_string.operators import pipeline as op
-    finally:
-        sys.path.remove(str(pkg))
-        shutil.rmtree(pkg, ignore_errors=True)  # the symlink only: the modules are loaded
-    values = np.load(spec["values"])[: spec["n"]]
-    motion = take_motion(values)
-    euler = [j for j in motion.joints if j.kind == "euler"]
-    # the CMU layout has 29 rotating bones: more are copies of the limbs under new names
-    joints = [(j.name if k < len(euler) else f"{j.name}.{k // len(euler)}", j)
-              for k, j in ((k, euler[k % len(euler)]) for k in range(spec["bones"]))]
+def new_rig(bpy, names, *, fps):
+    """An armature object "Rig" in the current scene (at ``fps``), active, in object mode: one
+    bone per name, each parented to the first, side by side (the benches' rigs)."""
     scene = bpy.context.scene
-    scene.render.fps, scene.render.fps_base = int(FPS), 1.0
+    scene.render.fps, scene.render.fps_base = int(fps), 1.0
     arm = bpy.data.armatures.new("Rig")
     obj = bpy.data.objects.new("Rig", arm)
     scene.collection.objects.link(obj)
     bpy.context.view_layer.objects.active = obj
     bpy.ops.object.mode_set(mode='EDIT')
     root = None
-    for k, (name, j) in enumerate(joints):
+    for k, name in enumerate(names):
         eb = arm.edit_bones.new(name)
         eb.head, eb.tail = (0.0, 0.1 * k, 0.0), (0.0, 0.1 * k, 0.5)
-        if root is None:
-            root = eb
-        else:
-            eb.parent = root
+        eb.parent = root
+        root = root or eb
     bpy.ops.object.mode_set(mode='OBJECT')
+    return obj
+
+
+def run_io_child(spec):
+    """Inside a pip-``bpy`` subprocess: build the armature (not timed), then time reading its
+    action, the core and writing the markers and strips."""
+    import bpy
+    import shutil
+    import atexit
+    pkg = Path(tempfile.mkdtemp(prefix="bs-speed-ext-"))
+    (pkg / "behavior_string").symlink_to(REPO)  # the extension as a package, as Blender imports it
+    sys.path.insert(0, str(pkg))
+    # the link stays until the process ends: the core imports its stages lazily, on first use
+    atexit.register(shutil.rmtree, pkg, ignore_errors=True)
+    from behavior_string.operators import compat
+    from behavior_string.operators import pipeline as op
+    values = np.load(spec["values"])[: spec["n"]]
+    motion = take_motion(values)
+    euler = [j for j in motion.joints if j.kind == "euler"]
+    # the CMU layout has 29 rotating bones: more are copies of the limbs under new names
+    joints = [(j.name if k < len(euler) else f"{j.name}.{k // len(euler)}", j)
+              for k, j in ((k, euler[k % len(euler)]) for k in range(spec["bones"]))]
+    obj = new_rig(bpy, [name for name, _j in joints], fps=FPS)
+    scene = bpy.context.scene
     action, slot, fcurves = compat.new_action_for(obj.name, "Take")
     obj.animation_data_create()
     compat.assign_action(obj, action, slot)
