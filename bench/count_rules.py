@@ -17,9 +17,16 @@ a range):
                which the count jumps furthest
 ``bic``        ``n log(C_k / n) + c k log n``: a BIC with the take's own residual
 ``lavielle``   Lavielle (2005): the largest count whose normalised curve bends by more than ``c``
+``tail``       a price of ``c`` times the median saving of a cut over the curve's upper half of
+               counts: the take's noise read from its own curve's tail
+``effect``     not a count on the path: the segmentation at a price of 0.3 s of spread, then
+               neighbouring clips merged, least different first, while their means differ by
+               less than ``c`` (squared kernel distance in units of the spread), whatever their
+               lengths: a difference of behaviour rather than the evidence for one
 
 Printed: in-sample micro F1 per data set and their mean for each rule and constant, best
-first. This is the look behind the take-out's choice (``take_out.py`` searches the shipped
+first; then each rule's margin: its best mean and the mean at half, 0.7, 1.4 and twice its best
+constant (every rule's constants run on a grid of steps of sqrt 2). This is the look behind the take-out's choice (``take_out.py`` searches the shipped
 rule's constant by leave one out); run it to see the alternatives on the same curves::
 
     .venv-bpy50/bin/python bench/count_rules.py            # about 2 minutes on two cores
@@ -101,14 +108,53 @@ def lavielle(C, c, t):
     return int(idx.max()) if idx.size else 0
 
 
+def tail(C, c, t):
+    g = -np.diff(np.asarray(C))
+    return _by_price(C, c * max(float(np.median(g[g.size // 2:])) if g.size else 0.0, 1e-12))
+
+
+def effect(C, c, t):
+    """Placed cuts (a list), not a count: see ``_merges``."""
+    return next(cuts for tau, cuts in t["merges"] if tau >= c)
+
+
+#: The segmentation the ``effect`` rule merges from: a price of this many seconds of spread.
+EFFECT_START = 0.3
+
+
+def _grid(centre, n=4):
+    """Constants ``centre * sqrt(2) ** i`` for ``i = -n .. n``."""
+    return tuple(float(centre * 2.0 ** (i / 2)) for i in range(-n, n + 1))
+
+
 RULES = {
-    "spread": (spread, (0.5, 0.75, 1.0, 1.5, 2.0, 3.0)),
-    "fixed": (fixed, (0.1, 0.2, 0.3, 0.4, 0.6, 0.8)),
-    "slope": (slope, (1, 2, 3, 4, 6, 8)),
-    "jump": (jump, (0.5, 1, 1.5, 2, 3, 4)),
-    "bic": (bic, (1, 2, 3, 3.5, 4, 5, 6)),
-    "lavielle": (lavielle, (0.25, 0.5, 0.75, 1, 1.5, 2)),
+    "spread": (spread, _grid(1.5)),
+    "fixed": (fixed, _grid(0.4)),
+    "slope": (slope, _grid(8)),
+    "jump": (jump, _grid(1.5)),
+    "bic": (bic, _grid(3.5)),
+    "lavielle": (lavielle, _grid(0.75)),
+    "tail": (tail, _grid(8)),
+    "effect": (effect, _grid(0.75)),
 }
+
+
+def _merges(phi, cuts, spread, place):
+    """``[(tau, placed cuts), ...]``: neighbouring clips of ``cuts`` merged one pair at a time,
+    the pair whose mean feature rows lie closest first (squared distance over ``spread``);
+    ``tau`` is the distance of the next merge, so below it the cuts are as listed."""
+    cum = np.zeros((phi.shape[0] + 1, phi.shape[1]))
+    np.cumsum(phi, axis=0, out=cum[1:])
+    b = [0] + list(cuts) + [phi.shape[0]]
+    out = []
+    while len(b) > 2:
+        means = [(cum[e] - cum[a]) / (e - a) for a, e in zip(b[:-1], b[1:])]
+        gaps = [float((m1 - m2) @ (m1 - m2)) / spread for m1, m2 in zip(means[:-1], means[1:])]
+        i = int(np.argmin(gaps))
+        out.append((gaps[i], place(b[1:-1])))
+        del b[i + 1]
+    out.append((np.inf, []))
+    return out
 
 _TRIALS = []
 
@@ -126,12 +172,17 @@ def _curve(i):
     min_size = max(1, int(np.ceil(round(FLOOR_SECONDS * m.fps) / step)))
     C, paths = cost_path(phi, min_size=min_size, max_cuts=phi.shape[0] // min_size - 1)
     kmax = min(len(paths) - 1, 3 * t.n_true + 15)
-    placed = [refine_cuts(Z, [c * step for c in paths[k]], window=int(round(p["refine_seconds"] * m.fps)),
-                          core_frames=int(round(REFINE_CORE_SECONDS * m.fps)),
-                          min_size=min(int(round(FLOOR_SECONDS * m.fps)), step * min_size),
-                          gap=max(1, int(round(REFINE_GAP_SECONDS * m.fps))), step=step)
-              for k in range(kmax + 1)]
+
+    def place(coarse):
+        return refine_cuts(Z, [c * step for c in coarse], window=int(round(p["refine_seconds"] * m.fps)),
+                           core_frames=int(round(REFINE_CORE_SECONDS * m.fps)),
+                           min_size=min(int(round(FLOOR_SECONDS * m.fps)), step * min_size),
+                           gap=max(1, int(round(REFINE_GAP_SECONDS * m.fps))), step=step)
+
+    placed = [place(paths[k]) for k in range(kmax + 1)]
     info = {"afps": afps, "n": phi.shape[0], "spread": take_spread(phi, stretch=int(round(SPREAD_SECONDS * afps)))}
+    start = paths[_by_price(C, EFFECT_START * afps * info["spread"])]
+    info["merges"] = _merges(phi, start, max(info["spread"], 1e-12), place)
     return t.name, C, placed, info
 
 
@@ -168,7 +219,7 @@ def main():
                 C, placed, info = curves[t.name]
                 k = min(t.n_true, len(C) - 1) if rule == "told" else fn(C, c, info)
                 per.setdefault(t.group, np.zeros(3, dtype=int))
-                per[t.group] += _score(t, placed[min(k, len(placed) - 1)])
+                per[t.group] += _score(t, k if isinstance(k, list) else placed[min(k, len(placed) - 1)])
             rows.append((float(np.mean([_f1(s) for s in per.values()])), rule, c, per))
     rows.sort(key=lambda r: -r[0])
     print("Count rules on the real takes' own cost curves (in-sample; CMU with the default, Human3.6M with "
@@ -177,6 +228,14 @@ def main():
     for mean, rule, c, per in rows:
         print(f"{mean:7.3f}  {rule:<9} {c:>8g}  " + "  ".join(
             f"{s[0]}/{s[1]}/{s[2]} F1 {_f1(s):.3f}".ljust(26) for s in per.values()))
+    print("\nMargin of each rule's constant: mean F1 at its best constant and at x0.5, x0.7, x1.4, x2 of it")
+    for rule in RULES:
+        mine = {c: mean for mean, r, c, _ in rows if r == rule}
+        grid = sorted(mine)
+        best = max(grid, key=mine.get)
+        i = grid.index(best)
+        at = [f"{mine[grid[i + d]]:.3f}" if 0 <= i + d < len(grid) else "  -  " for d in (-2, -1, 1, 2)]
+        print(f"  {rule:<9} best {best:8.3g}: {mine[best]:.3f}   " + "  ".join(at))
     return 0
 
 
