@@ -26,7 +26,10 @@ a range):
 
 Printed: in-sample micro F1 per data set and their mean for each rule and constant, best
 first; then each rule's margin: its best mean and the mean at half, 0.7, 1.4 and twice its best
-constant (every rule's constants run on a grid of steps of sqrt 2). This is the look behind the take-out's choice (``take_out.py`` searches the shipped
+constant (every rule's constants run on a grid of steps of sqrt 2); then, for every take, the
+prices (in seconds of its own spread) at which its best count on the path is chosen: where
+these windows are narrower than a factor 4 or do not overlap, no price holds over half to twice
+its value, whatever the rule that sets it. This is the look behind the take-out's choice (``take_out.py`` searches the shipped
 rule's constant by leave one out); run it to see the alternatives on the same curves::
 
     .venv-bpy50/bin/python bench/count_rules.py            # about 2 minutes on two cores
@@ -236,7 +239,28 @@ def main():
         i = grid.index(best)
         at = [f"{mine[grid[i + d]]:.3f}" if 0 <= i + d < len(grid) else "  -  " for d in (-2, -1, 1, 2)]
         print(f"  {rule:<9} best {best:8.3g}: {mine[best]:.3f}   " + "  ".join(at))
+    _windows(trials, curves)
     return 0
+
+
+def _windows(trials, curves):
+    """Print each take's window of prices (seconds of its spread) that choose its best count."""
+    prices = 2.0 ** np.arange(-4, 5, 0.05)
+    print("\nPrices (seconds of the take's spread) at which each take's best count (most right cuts, "
+          "fewest wrong) is chosen")
+    widths = {}
+    for t in trials:
+        C, placed, info = curves[t.name]
+        K = len(placed)
+        score = [2 * s[0] - s[1] for s in (_score(t, p) for p in placed)]
+        ok = [c for c in prices if score[_by_price(C[:K], c * info["afps"] * info["spread"])] == max(score)]
+        lo, hi = (min(ok), max(ok)) if ok else (np.nan, np.nan)
+        widths.setdefault(t.group, []).append(hi / lo)
+        if t.group == "cmu":
+            print(f"  {t.name}: {lo:.2f} - {hi:.2f}")
+    for g, w in widths.items():
+        w = np.asarray(w)
+        print(f"  {g}: {w.size} takes, window at least x4 wide in {np.mean(w >= 4):.0%}, median width x{np.nanmedian(w):.2f}")
 
 
 if __name__ == "__main__":
