@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import batch, clips, count, edit, import_acclaim, segment
+from . import batch, clips, count, edit, import_acclaim, segment, takes
 
-classes = (*segment.classes, *clips.classes, *edit.classes, *count.classes)
+classes = (*segment.classes, *takes.classes, *clips.classes, *edit.classes, *count.classes)
 _register, _unregister = bpy.utils.register_classes_factory(classes)
 _cli_commands = []
 

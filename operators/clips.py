@@ -214,13 +214,22 @@ def _behavior_items(_self, context):
     return items
 
 
+def clip_number(summary, start):
+    """The clip's number as the clip list, the panel and Split say it: its place among all the
+    action's clips (1-based), None when no clip starts at ``start``."""
+    return next((i + 1 for i, s in enumerate(summary.get("segments", [])) if s["start"] == start), None)
+
+
 def _clip_items(self, context):
     summary = _summary_of(context) or {"behaviors": [], "segments": []}
     beh = _chosen_behavior(summary, self.behavior)
-    items = [('LONGEST', "Longest clip", "The behaviour's longest clip")]
+    items = [('SELECTED', "Selected clip", "The clip selected in the clip list when it is this behaviour's, "
+                                           "else the behaviour's longest"),
+             ('LONGEST', "Longest clip", "The behaviour's longest clip")]
     if beh is not None:
-        for k, (start, end) in enumerate(beh["clips"], 1):
-            items.append((str(k), f"Clip {k}: {start}-{end}", f"Frames {start} to {end}"))
+        for start, end in beh["clips"]:
+            n = clip_number(summary, start)
+            items.append((str(n), f"Clip {n}: {start}-{end}", f"Clip {n} of the clip list, frames {start} to {end}"))
     _CLIP_ITEMS[:] = items
     return items
 
@@ -230,6 +239,33 @@ def _chosen_behavior(summary, key):
     if key == 'AUTO' or not key:
         return max(cyclic, key=lambda b: sum(e - s + 1 for s, e in b["clips"])) if cyclic else None
     return next((b for b in summary["behaviors"] if str(b["number"]) == key), None)
+
+
+def _selected_clip(obj, summary):
+    """``(behaviour number, start)`` of the clip list's selected row, when it is a clip of
+    ``summary`` (the list shows this segmentation), else None."""
+    clips = getattr(obj, "bs_segment_clips", None)
+    i = getattr(obj, "bs_segment_clip_index", -1)
+    segs = summary.get("segments", [])
+    if clips is None or not 0 <= i < min(len(clips), len(segs)):
+        return None
+    row, seg = clips[i], segs[i]
+    return (seg["behavior"], seg["start"]) if (row.start, row.number) == (seg["start"], seg["behavior"]) else None
+
+
+def _chosen_clip(obj, summary, beh, key):
+    """The index in ``beh["clips"]`` of the clip picked by ``key``: a clip number, the longest,
+    or the selected row when it is one of ``beh``'s clips (else the longest)."""
+    starts = [c[0] for c in beh["clips"]]
+    if key not in ('SELECTED', 'LONGEST'):
+        segs = summary.get("segments", [])
+        start = segs[int(key) - 1]["start"] if 0 < int(key) <= len(segs) else None
+        return starts.index(start) if start in starts else None
+    if key == 'SELECTED':
+        sel = _selected_clip(obj, summary)
+        if sel is not None and sel[0] == beh["number"] and sel[1] in starts:
+            return starts.index(sel[1])
+    return max(range(len(beh["clips"])), key=lambda i: beh["clips"][i][1] - beh["clips"][i][0])
 
 
 class BSSEG_OT_extract_cycle(bpy.types.Operator):
@@ -256,14 +292,24 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         return _segmented_poll(cls, context)
 
     def invoke(self, context, _event):
+        obj = context.active_object
+        summary = _summary_of(context)
+        sel = _selected_clip(obj, summary) if summary is not None else None
+        beh = next((b for b in summary["behaviors"] if b["number"] == sel[0]), None) if sel else None
+        if beh is not None and beh.get("cycle_frames"):     # the selected row's behaviour and clip
+            self.behavior = str(beh["number"])
+            self.clip = 'SELECTED'
         return context.window_manager.invoke_props_dialog(self)
 
-    def draw(self, _context):
+    def draw(self, context):
         col = self.layout.column()
         col.prop(self, "behavior")
         col.prop(self, "clip")
         col.label(text="Root travel over the floor:")
         col.row().prop(self, "travel", expand=True)
+        obj = context.active_object
+        for act, _tag in cycle_actions(obj.animation_data.action):
+            col.label(text=f"Replaces the cycle '{act.name}' extracted before", icon='ERROR')
 
     def execute(self, context):
         obj = context.active_object
@@ -278,17 +324,18 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         if not beh.get("cycle_frames") or not beh["clips"]:
             self.report({'ERROR'}, f"{beh['name']} has no cycle length")
             return {'CANCELLED'}
-        if self.clip == 'LONGEST':
-            k = max(range(len(beh["clips"])), key=lambda i: beh["clips"][i][1] - beh["clips"][i][0])
-        else:
-            k = int(self.clip) - 1
+        k = _chosen_clip(obj, summary, beh, self.clip)
+        if k is None:
+            self.report({'ERROR'}, f"Clip {self.clip} is not a clip of {beh['name']}")
+            return {'CANCELLED'}
         start, end = beh["clips"][k]
+        number = clip_number(summary, start)
         # that clip's own cycle where the segmentation measured one, else the behaviour's
         own = next((s.get("cycle_frames") for s in summary.get("segments", []) if s["start"] == start), None)
         figure = own or beh["cycle_frames"]
         length = max(2, int(round(figure)))
         if end - start < length:
-            self.report({'ERROR'}, f"Clip {k + 1} of {beh['name']} is shorter than one cycle ({length} frames)")
+            self.report({'ERROR'}, f"Clip {number} ({beh['name']}) is shorter than one cycle ({length} frames)")
             return {'CANCELLED'}
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
         first = start + (end - start - length) // 2          # a cycle from the middle of the clip
@@ -296,9 +343,12 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         quality.update(root_quality(obj, fcurves, first, first + length,
                                     cm_per_unit=100.0 * context.scene.unit_settings.scale_length))
         values, offset = make_loop(obj, fcurves, first, length, travel=self.travel)
+        earlier = [a.name for a, _t in tagged_actions(source.name, "cycle")]
         _remove_previous(source.name, "cycle")
+        kept = [n for n in earlier if bpy.data.actions.get(n) is not None]
+        replaced = [n for n in earlier if n not in kept]
         tag = {"source": source.name, "source_id": _record_id(source), "kind": "cycle", "behavior": beh["name"],
-               "clip": k + 1,
+               "clip": number,
                "start": int(first), "end": int(first + length), "cycle_frames": figure, "fps": summary["fps"],
                "travel": self.travel, "root_bone": quality["root_bone"],
                "loop_pose_bone": quality["pose_bone"], "loop_velocity_bone": quality["velocity_bone"],
@@ -319,8 +369,11 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
         action.frame_start = 1
         action.frame_end = 1 + length
         action.use_cyclic = True
-        self.report({'INFO'}, f"{beh['name']}: {cycle_note(beh, own, length, k + 1)}; "
-                              f"{seam_note(tag)}; in '{action.name}' (Play Cycle in the panel)")
+        said = "".join([f"Replaced the cycle '{n}': " for n in replaced]
+                       + [f"The earlier cycle '{n}' is in use, kept: " for n in kept])
+        self.report({'WARNING'} if kept else {'INFO'},
+                    said + f"{beh['name']}: {cycle_note(beh, own, length, number)}; "
+                    f"{seam_note(tag)}; in '{action.name}' (Play Cycle in the panel)")
         return {'FINISHED'}
 
 

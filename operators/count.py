@@ -42,29 +42,7 @@ def step_to(summary, n_cuts):
     new["segments"] = json.loads(json.dumps(step.get("segments")))
     new["behaviors"] = json.loads(json.dumps(step.get("behaviors")))
     stored._check_summary(new)
-    pairs = []
-    for old in summary["behaviors"]:
-        for beh in new["behaviors"]:
-            shared = output._overlap(old["clips"], beh["clips"])
-            if shared and shared >= 0.5 * min(output._frames(old["clips"]), output._frames(beh["clips"])):
-                pairs.append((shared, old["number"], beh["number"]))
-    old_by, new_by = {b["number"]: b for b in summary["behaviors"]}, {b["number"]: b for b in new["behaviors"]}
-    named = {}
-    for _shared, o, n in sorted(pairs, key=lambda p: -p[0]):
-        if o not in named.values() and n not in named:
-            named[n] = o
-    taken = [old_by[o]["name"] for o in named.values()]
-    for beh in new["behaviors"]:
-        if beh["number"] in named:
-            old = old_by[named[beh["number"]]]
-            beh.update(name=old["name"], custom=bool(old.get("custom")))
-        else:
-            kind = beh.get("kind") if summary.get("by_kind", True) else None
-            beh.update(name=output.fresh_name(summary, taken, kind=kind), custom=False)
-            taken.append(beh["name"])
-        beh.pop("track", None)
-    output._name_segments(new)
-    return output.remember_names(new)
+    return output.name_again(new, summary["behaviors"], summary.get("names_used") or [])
 
 
 def stepped_report(report, summary):

@@ -15,6 +15,7 @@ operator here is one undo step.
 """
 
 import json
+import re
 from collections import Counter
 
 import bpy
@@ -33,6 +34,20 @@ def _segmented(cls, context):
     summary = output.load_summary(obj.animation_data.action)
     if summary is None:
         cls.poll_message_set("Segment the action first")
+        return None
+    return summary
+
+
+def _shown(cls, context):
+    """The summary when the scene's markers and the clip list show it (the edits read them)."""
+    summary = _segmented(cls, context)
+    if summary is None:
+        return None
+    from .takes import not_shown
+    obj = context.active_object
+    why = not_shown(obj, context.scene, obj.animation_data.action, summary)
+    if why:
+        cls.poll_message_set(why)
         return None
     return summary
 
@@ -132,6 +147,28 @@ def restore_recorded_markers(obj, scene, summary):
             new.frame = frame
 
 
+#: The name Blender gives a marker added with M: ``F_`` and the frame it was added at.
+ADDED_NAME = re.compile(r"F_\d+$")
+
+
+def take_over_added_markers(obj, scene, old, adopt):
+    """A marker added with M since the last write, still under the name M gave it (``F_3800``),
+    that says a cut is taken over: it leaves ``adopt`` and the file, and the cut gets our
+    markers, named after the behaviour that starts there, in both sets, like every other cut
+    (so a later Segment or Clear removes them with the rest). A marker the user named, or one
+    already a cut's marker, stays the user's and is adopted (:func:`.output.write_output`)."""
+    was = old.get("adopted_markers") or {}
+    sets = {"timeline": scene.timeline_markers, "pose": obj.animation_data.action.pose_markers}
+    for kind, frames in adopt.items():
+        adopted = {n for n, _f in was.get(kind, [])}
+        for frame, name in list(frames.items()):
+            if ADDED_NAME.match(name) and name not in adopted:
+                marker = next((m for m in sets[kind] if m.name == name and int(m.frame) == frame), None)
+                if marker is not None:
+                    sets[kind].remove(marker)
+                del frames[frame]
+
+
 def _update_params(summary, source_frame_start, frames):
     params = {k: v for k, v in (summary.get("params") or {}).items()}
     params = {"preset": summary.get("preset") or "default", **params}
@@ -187,6 +224,7 @@ def update_writer(summary_then):
         summary = output.build_summary(prepared.source, prepared.motion, result,
                                        by_kind=by_kind(scene))
         adopt = users_cut_markers(obj, scene, old, summary["cuts"])
+        take_over_added_markers(obj, scene, old, adopt)
         summary = keep_grouping(summary, old)
         removal = output.write_output(obj, scene, prepared.source, summary, regrouped_report(report, summary),
                                       keep_names=True, adopt=adopt)
@@ -205,7 +243,7 @@ class BSSEG_OT_update_from_markers(ModalSegment, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _segmented(cls, context) is not None
+        return _shown(cls, context) is not None
 
     def _job_args(self, context):
         obj, scene = context.active_object, context.scene
@@ -335,7 +373,7 @@ _ITEMS = []
 
 def _editable_grouping(cls, context):
     """The summary when the grouping can be edited (the markers say the stored cuts), else None."""
-    summary = _segmented(cls, context)
+    summary = _shown(cls, context)
     if summary is None:
         return None
     if markers_edited(context.active_object, context.scene, summary):

@@ -77,30 +77,55 @@ def _overlap(a, b):
     return sum(max(0, min(e1, e2) - max(s1, s2) + 1) for s1, e1 in a for s2, e2 in b)
 
 
-def carry_names(summary, previous):
-    """Give the behaviours of ``summary`` the names the user gave in ``previous`` where the
-    behaviour is found again: the pair of old and new behaviours that share most frames
-    first, each used once, when they share at least half of the smaller one's frames."""
-    if not previous:
-        return summary
-    named = [b for b in previous.get("behaviors", []) if b.get("custom") and b.get("clips")]
+def name_again(summary, old_behaviors, used, *, same_naming=True):
+    """Name the behaviours of ``summary`` after a re-run or a step (one rule for both): a
+    behaviour found again keeps its old name, the user's or ours; the pair of old and new
+    behaviours that share most frames first, each used once, when they share at least half
+    of the smaller one's frames. A name of ours is kept only while it is what the naming
+    would still say (the same naming, not another kind). Every other behaviour gets a name
+    no behaviour of this action has had (``used``, then each name given here; by its kind
+    when naming by kind). Returns ``summary`` with ``names_used`` grown."""
     pairs = []
-    for old in named:
+    for old in old_behaviors:
         for new in summary["behaviors"]:
             shared = _overlap(old["clips"], new["clips"])
             if shared and shared >= 0.5 * min(_frames(old["clips"]), _frames(new["clips"])):
-                pairs.append((shared, old["name"], new["number"]))
-    used_old, used_new = set(), set()
-    by_number = {b["number"]: b for b in summary["behaviors"]}
-    for _shared, name, number in sorted(pairs, key=lambda p: -p[0]):
-        if name in used_old or number in used_new:
-            continue
-        used_old.add(name)
-        used_new.add(number)
-        by_number[number].update(name=name, custom=True)
+                pairs.append((shared, old["number"], new["number"]))
+    old_by = {b["number"]: b for b in old_behaviors}
+    found = {}
+    for _shared, o, n in sorted(pairs, key=lambda p: -p[0]):
+        if o not in found.values() and n not in found:
+            found[n] = o
+
+    def keeps(old, new):
+        if old.get("custom"):
+            return True
+        return same_naming and not (old.get("kind") and new.get("kind") and old["kind"] != new["kind"])
+
+    summary["names_used"] = list(dict.fromkeys([*used, *(b["name"] for b in old_behaviors)]))
+    kept = {n: old_by[o] for n, o in found.items()
+            if keeps(old_by[o], next(b for b in summary["behaviors"] if b["number"] == n))}
+    taken = [old["name"] for old in kept.values()]
+    for beh in summary["behaviors"]:
+        old = kept.get(beh["number"])
+        if old is not None:
+            beh.update(name=old["name"], custom=bool(old.get("custom")))
+        else:
+            kind = beh.get("kind") if summary.get("by_kind", True) else None
+            beh.update(name=fresh_name(summary, taken, kind=kind), custom=False)
+            taken.append(beh["name"])
+        beh.pop("track", None)
     _name_segments(summary)
-    summary["names_used"] = []
     return remember_names(summary)
+
+
+def carry_names(summary, previous):
+    """The names of a Segment run again over ``previous`` (:func:`name_again`): no name any
+    behaviour of this action has had (renamed away, merged away) is given to another."""
+    if not previous:
+        return summary
+    return name_again(summary, previous.get("behaviors", []), previous.get("names_used") or [],
+                      same_naming=bool(previous.get("by_kind", True)) == bool(summary.get("by_kind", True)))
 
 
 def _name_segments(summary):
@@ -234,26 +259,39 @@ def load_record(obj):
     }
 
 
-def has_output(obj):
-    """True when Clear has something to remove on ``obj``."""
+def has_output(obj, action=None):
+    """True when Clear has something to remove on ``obj`` for ``action`` (default: the active
+    action): its tracks or markers recorded, its stored results, or an earlier version's record."""
     if obj is None:
         return False
-    if ownership.has_record(obj):
+    from . import ownership as own
+    if own.LEGACY_OBJECT_KEY in obj:
         return True
-    action = obj.animation_data.action if obj.animation_data else None
-    return action is not None and any(k in action for k in stored.RESULT_KEYS)
+    action = action or (obj.animation_data.action if obj.animation_data else None)
+    if action is None:
+        return False
+    if any(k in action for k in stored.RESULT_KEYS):
+        return True
+    try:
+        rec = own.read_action_record(action)
+    except own.RecordError:
+        return True
+    return bool(rec and own._entry_for(rec, obj, action))
 
 
-def clear_output(obj, bpy_data, *, keep_action=None):
-    """Remove what the extension wrote for ``obj`` (see :func:`.ownership.clear_rig`).
+def clear_output(obj, bpy_data, *, keep_action=None, action=None):
+    """Remove what the extension wrote for ``obj`` from ``action`` (default: the active one;
+    ``keep_action`` when given): every other action keeps its own segmentation (see
+    :func:`.ownership.clear_rig`).
 
-    The active action's stored results go too when no other rig shares them, also when
-    they are unreadable. Returns an :class:`.ownership.Removal`.
+    The action's stored results go too when no other rig shares them, also when they are
+    unreadable. Returns an :class:`.ownership.Removal`.
     """
     adt = obj.animation_data
-    action = adt.action if adt is not None else None
+    action = keep_action or action or (adt.action if adt is not None else None)
     problem = stored.summary_problem(action) if action is not None and action != keep_action else None
-    removal = ownership.clear_rig(obj, bpy_data, keep_action=keep_action, results_keys=stored.RESULT_KEYS)
+    removal = ownership.clear_rig(obj, bpy_data, keep_action=keep_action, results_keys=stored.RESULT_KEYS,
+                                  actions=[action] if action is not None else [])
     _clear_clip_list(obj)
     if action is not None and action != keep_action and compat.is_editable(action) \
             and not ownership.rigs_sharing(action, obj):
@@ -292,6 +330,8 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
     # an action shared by rigs in several scenes: its one set of markers is rewritten in each
     scenes = [scene] + [sc for sc in ownership.scenes_with_markers(action) if sc != scene and compat.is_editable(sc)]
     removal = clear_output(obj, bpy.data, keep_action=action)
+    for sc in scenes:               # the scene's cut markers show this segmentation of the rig now
+        ownership.hide_other_timeline_markers(obj, sc, action)
     if problem:
         removal.unreadable.append(problem.split(":")[0] + ": replaced")
     # the markers that are not ours: a marker added after this is a new cut (Update from Markers)

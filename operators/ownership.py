@@ -37,7 +37,7 @@ VERSION = 2
 _ROUND = 3                                   # frames compared to 1/1000 of a frame
 
 __all__ = ["Removal", "RecordError", "read_action_record", "own_tracks", "own_pose_markers",
-           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
+           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "hide_other_timeline_markers", "record_output", "rename", "has_record", "rigs_sharing"]
 
 
 class RecordError(Exception):
@@ -413,16 +413,20 @@ def _drop_action_markers(action, rec, removal, scenes):
             _write_scene_record(scene, per_action)
 
 
-def clear_rig(obj, bpy_data, *, keep_action=None, results_keys=()):
+def clear_rig(obj, bpy_data, *, keep_action=None, results_keys=(), actions=None):
     """Remove what the extension wrote for ``obj``: its tracks, and for each action whose
     last rig it was, the action's markers and the ``results_keys`` properties.
 
     ``keep_action``: an action about to be rewritten for ``obj``: its markers are removed
-    even when other rigs share it (the caller writes one new set). Returns a :class:`Removal`.
+    even when other rigs share it (the caller writes one new set). ``actions``: only the
+    segmentations of these actions (each action of a rig keeps its own; None: every action
+    the rig plays or has strips of). Returns a :class:`Removal`.
     """
     removal = Removal()
     scenes = list(bpy_data.scenes)
     for act in _candidate_actions(obj):
+        if actions is not None and act not in actions:
+            continue
         if ACTION_KEY not in act or not compat.is_editable(act):
             continue
         try:
@@ -451,6 +455,38 @@ def clear_rig(obj, bpy_data, *, keep_action=None, results_keys=()):
     if LEGACY_OBJECT_KEY in obj:
         _clear_legacy(obj, bpy_data, removal)
     return removal
+
+
+def hide_other_timeline_markers(obj, scene, action):
+    """Remove from ``scene`` the timeline markers of ours of the other actions segmented for
+    ``obj`` (the scene's cut markers show one segmentation of a rig: the one just written).
+    Those actions keep their results, pose markers and tracks; their timeline markers are
+    written again when they are shown (:mod:`.takes`). An action that another rig plays is
+    left (its markers are that rig's). Returns the names of the actions hidden."""
+    import bpy
+    if SCENE_KEY not in scene or not compat.is_editable(scene):
+        return []
+    try:
+        per_action = _read_scene_record(scene)
+    except RecordError:
+        return []
+    hidden, removal = [], Removal()
+    for act in bpy.data.actions:
+        if act == action or ACTION_KEY not in act:
+            continue
+        try:
+            rec = read_action_record(act)
+        except RecordError:
+            continue
+        if rec["id"] not in per_action or not any(r["object"] == _rig_name(obj) for r in rec["rigs"]):
+            continue
+        played = any((o := bpy.data.objects.get(r["object"])) is not None and o != obj and o.animation_data
+                     is not None and o.animation_data.action == act for r in rec["rigs"])
+        if not played:
+            _remove_markers(scene.timeline_markers, per_action.pop(rec["id"]), "timeline marker", removal)
+            hidden.append(act.name)
+    _write_scene_record(scene, per_action)
+    return hidden
 
 
 def _clear_legacy(obj, bpy_data, removal):

@@ -54,6 +54,27 @@ def scene_fps(scene):
     return float(render.fps) / float(render.fps_base or 1.0)
 
 
+#: The id property on the actions Split to Actions and Extract Cycle make (``output.CLIP_TAG``).
+MADE_TAG = "bs_segment_clip"
+
+
+def not_a_take(action):
+    """Why ``action`` is not a take to segment (a cycle or a clip this extension made from a
+    take), or None. Segmenting it would give the cycle a segmentation of one behaviour and
+    stand for its take's, whose markers the scene shows."""
+    import json
+    try:
+        tag = json.loads(action.get(MADE_TAG) or "null") if action is not None else None
+    except (TypeError, ValueError):
+        return None
+    if not isinstance(tag, dict) or tag.get("kind") not in ("cycle", "clip"):
+        return None
+    src = tag.get("source") or "?"
+    what = "a cycle extracted from" if tag["kind"] == "cycle" else "a clip Split to Actions made from"
+    back = f"Back to '{src}'" if tag["kind"] == "cycle" else f"make '{src}' the active action"
+    return f"'{action.name}' is {what} '{src}', not a take: {back} and segment that"
+
+
 def find_source(obj, scene, *, need_editable=True):
     """Check the object and return its :class:`ActionSource`, or raise :class:`ReadError`."""
     if obj is None:
@@ -64,6 +85,9 @@ def find_source(obj, scene, *, need_editable=True):
     action = adt.action if adt is not None else None
     if action is None:
         raise ReadError(f"Armature '{obj.name}' has no action")
+    why = not_a_take(action)
+    if why:
+        raise ReadError(why)
     if need_editable:
         for what, data in (("object", obj), ("action", action)):
             if not compat.is_editable(data):

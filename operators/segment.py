@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Segment Behaviours and Clear Segmentation: thin operators over :mod:`.pipeline`.
+"""Segment Behaviours: a thin operator over :mod:`.pipeline` (Clear Segmentation is in :mod:`.takes`).
 
 Segment run from the UI (``invoke``) is modal: the core runs in a worker thread
 (:class:`.job.SegmentJob`), a timer shows its progress in the status bar and the
@@ -9,9 +9,10 @@ the batch command, redo) it blocks, through the same functions.
 
 import bpy
 
-from . import compat, output
+from . import compat
 from .job import SegmentJob, running
 from .pipeline import SegmentFailed, segment_object
+from .read_action import not_a_take
 
 #: Seconds between two looks at the worker (status bar refresh).
 POLL_SECONDS = 0.1
@@ -159,7 +160,13 @@ class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        return _armature_poll(cls, context)
+        if not _armature_poll(cls, context):
+            return False
+        why = not_a_take(context.active_object.animation_data.action)   # a cycle or clip of ours
+        if why:
+            cls.poll_message_set(why)
+            return False
+        return True
 
     def execute(self, context):
         settings = context.scene.bs_segment
@@ -179,36 +186,4 @@ class BSSEG_OT_segment_action(ModalSegment, bpy.types.Operator):
                                                           read_in_steps=True))
 
 
-class BSSEG_OT_clear_segmentation(bpy.types.Operator):
-    """Remove the markers, NLA tracks and stored results this extension wrote for the active armature"""
-    bl_idname = "bsseg.clear_segmentation"
-    bl_label = "Clear Segmentation"
-    bl_options = {'REGISTER', 'UNDO'}
-
-    @classmethod
-    def poll(cls, context):
-        obj = context.active_object
-        if obj is None or obj.type != 'ARMATURE':
-            cls.poll_message_set("Select an armature")
-            return False
-        if not compat.is_editable(obj):
-            cls.poll_message_set("The armature is linked (read-only)")
-            return False
-        if obj.animation_data is not None and obj.animation_data.use_tweak_mode:
-            cls.poll_message_set("Exit NLA tweak mode first")
-            return False
-        if not output.has_output(obj):
-            cls.poll_message_set("Nothing to clear: the armature has not been segmented")
-            return False
-        return True
-
-    def execute(self, context):
-        removal = output.clear_output(context.active_object, bpy.data)
-        text = (f"Removed {removal.markers} markers, {removal.pose_markers} pose markers, "
-                f"{removal.tracks} tracks")
-        notes = removal.notes()
-        self.report({'WARNING'} if notes else {'INFO'}, "; ".join([text, *notes]))
-        return {'FINISHED'}
-
-
-classes = (BSSEG_OT_segment_action, BSSEG_OT_clear_segmentation)
+classes = (BSSEG_OT_segment_action,)

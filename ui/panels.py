@@ -9,7 +9,7 @@ import re
 
 import bpy
 
-from ..operators import clips as clip_ops, count as count_ops, edit, output, stored
+from ..operators import clips as clip_ops, count as count_ops, edit, output, stored, takes
 from ..operators.job import running
 
 
@@ -185,8 +185,15 @@ class _BehaviorPanel:
             more = row.row(align=True)
             more.enabled = n_cuts + 1 in counts
             more.operator("bsseg.step_cuts", text="", icon='ADD').step = 1
+        hidden = takes.not_shown(obj, context.scene, action, summary)     # another take's markers and list
+        if hidden:
+            for k, part in enumerate(_wrap_words(hidden, chars_per_line(context))):
+                layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
+            layout.operator("bsseg.show_segmentation", text=f"Show '{action.name}'", icon='HIDE_OFF')
         clips = getattr(obj, "bs_segment_clips", None)
-        if clips is not None and len(clips):
+        if hidden:
+            pass
+        elif clips is not None and len(clips):
             wide = _region_width(context) >= WIDE_LIST
             layout.label(text="Clips: behaviour, frames" + (", length, cycle" if wide else ""))
             layout.template_list("BSSEG_UL_clips", "", obj, "bs_segment_clips", obj, "bs_segment_clip_index",

@@ -102,7 +102,7 @@ def _no_jump(steps, seam_steps):
 
 
 def _extract(bpy, beh, travel):
-    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"]), travel=travel) == {'FINISHED'}
+    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"]), clip='LONGEST', travel=travel) == {'FINISHED'}
     (act, tag), = _tagged(bpy, "cycle")
     return act, tag, tag["end"] - tag["start"]
 
@@ -215,11 +215,12 @@ def test_clip_operators_need_a_segmentation(fresh):
 def test_extract_cycle_from_a_chosen_clip_reports_the_figure_and_the_seam(segmented, capfd, ext):
     bpy, obj, action, summary = segmented
     beh = next(b for b in summary["behaviors"] if len(b["clips"]) == 2 and b["cycle_frames"])
-    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"]), clip='2') == {'FINISHED'}
-    (_act, tag), = _tagged(bpy, "cycle")
     start, end = beh["clips"][1]
+    number = [s["start"] for s in summary["segments"]].index(start) + 1     # as the clip list counts
+    assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"]), clip=str(number)) == {'FINISHED'}
+    (_act, tag), = _tagged(bpy, "cycle")
     own = next(s["cycle_frames"] for s in summary["segments"] if s["start"] == start)
-    assert tag["clip"] == 2 and start <= tag["start"] and tag["end"] <= end
+    assert tag["clip"] == number and start <= tag["start"] and tag["end"] <= end
     assert tag["end"] - tag["start"] == int(round(own)) and tag["cycle_frames"] == own
     out = capfd.readouterr().out
     # the same figure as the clip's row in the list, and why it differs from the behaviour's mean
