@@ -7,7 +7,9 @@ wrote (found by their recorded names, wherever the user moved them; a deleted on
 no cut) and every marker added since the segmentation (not there when it was written);
 the markers the user had before are never cuts. The core then groups the clips at
 exactly those cuts and measures their cycles (``bs_segment.segment(..., cuts=...)``),
-and the output is rewritten as by Segment. Markers the user added stay as they are.
+and the output is rewritten as by Segment. Markers the user added and named stay as they
+are; one still under the name M gave it is taken over (:func:`take_over_added_markers`).
+The edits wait while the scene shows another take's markers (:mod:`.takes`).
 
 Merge and Split change only the grouping: the clips stay, the behaviours' tracks,
 strips, markers and stored results are rewritten from the edited grouping. Every

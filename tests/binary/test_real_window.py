@@ -77,9 +77,10 @@ def test_segment_is_modal_in_a_window_and_esc_cancels(session):
     _r, log = session
     c = log["checks"]
     # segment, cancel; segment; update; the edit loop's three updates
-    assert c["modal_started"] == [["RUNNING_MODAL"]] * 6, c
+    assert c["modal_started"] == [["RUNNING_MODAL"]] * 7, c
     assert c["cancel_wrote_nothing"] and c["running_after_esc"] == 0, c
-    assert set(c["modal_seconds"]) == {"segment", "update", "update_delete", "update_add", "update_move"}, c
+    assert set(c["modal_seconds"]) == {"segment", "update", "update_delete", "update_add", "update_move",
+                                       "resegment"}, c
 
 
 def test_importer_frames_the_take_and_the_clip_list_works(session):
@@ -119,17 +120,21 @@ def test_edit_loop_keeps_names_and_one_marker_per_cut(session):
     k = start["cuts"].index(cut) + 1                       # the clip that started at the deleted cut
     assert after["cuts"] == [c for c in start["cuts"] if c != cut] and _one_marker_per_cut(after), after
     assert after["clips"] in (start["clips"][:k] + start["clips"][k + 1:], start["clips"][:k - 1] + start["clips"][k:])
-    # an added marker (M): it is the new cut's only marker in the timeline, its name in the pose markers too
+    # an added marker (M, named F_ and its frame): the new cut's only marker in either set, named after
+    # the behaviour that starts there like every other cut marker
     (name, frame), = e["added"][0]
     after_add = e["added"][1]
-    assert frame in after_add["cuts"] and _one_marker_per_cut(after_add), after_add
-    assert after_add["timeline"][after_add["cuts"].index(frame)] == [name]
+    assert name.startswith("F_") and frame in after_add["cuts"] and _one_marker_per_cut(after_add), after_add
+    k = after_add["cuts"].index(frame)
+    assert after_add["timeline"][k] == [after_add["clips"][k + 1]], after_add
+    assert not any(n.startswith("F_") for names in after_add["timeline"] + after_add["pose"] for n in names)
     assert after_add["clips"][:1] + after_add["clips"][2:] == after["clips"]     # the first clip was cut in two
     assert all(n in seen or n not in start["clips"] for n in after_add["clips"])
     # moved: the cut follows the user's marker, still one marker
-    moved_to, after_move = e["moved"]
+    moved_to, after_move, _moved_name = e["moved"]
     assert moved_to == frame + 10 and moved_to in after_move["cuts"] and frame not in after_move["cuts"]
-    assert _one_marker_per_cut(after_move) and after_move["timeline"][after_move["cuts"].index(moved_to)] == [name]
+    k = after_move["cuts"].index(moved_to)
+    assert _one_marker_per_cut(after_move) and after_move["timeline"][k] == [after_move["clips"][k + 1]]
     assert after_move["clips"] == after_add["clips"]
     # merge Punch (renamed) into a behaviour with a default name: the user's name wins, the rest stay
     into, names, result, merged = e["merged"]
@@ -161,6 +166,37 @@ def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
             assert abs(travel_m - 3 * tag["loop_travel_cm"] / 100) < 0.02, (steps, tag)
     assert cycles["played"][0].startswith(cycles["IN_PLACE"]["tag"]["source"] + " cycle ")
     assert cycles["back"] == cycles["IN_PLACE"]["tag"]["source"]
+
+
+def test_a_cycle_is_not_a_take_segment_is_refused_with_the_reason(session):
+    _r, log = session
+    got = log["checks"]["cycles"]["segment_refused"]
+    source = log["checks"]["cycles"]["IN_PLACE"]["tag"]["source"]
+    assert got["active"].startswith(source + " cycle "), got
+    assert got["why"] == f"'{got['active']}' is a cycle extracted from '{source}', not a take: " \
+                         f"Back to '{source}' and segment that", got
+    assert isinstance(got["answer"], str) and "not a take" in got["answer"], got      # the operator refuses
+    assert got["unchanged"] and got["jobs"] == 0, got
+
+
+def test_names_after_a_resegment_with_another_preset_are_never_reused(session):
+    _r, log = session
+    before, after = log["checks"]["resegment"]
+    assert (before["preset"], after["preset"]) == ("default", "posture")
+    old = {b["name"]: b for b in before["behaviors"]}
+    used = set(before["names_used"])
+    assert len(used) > len(before["behaviors"])          # the edit loop renamed, merged and split
+
+    def frames(clips):
+        return sum(e - s + 1 for s, e in clips)
+    for beh in after["behaviors"]:
+        if beh["name"] in used:         # only a behaviour found again keeps a name of the past: its own
+            was = old.get(beh["name"])
+            assert was is not None, (beh["name"], before, after)
+            shared = sum(max(0, min(e1, e2) - max(s1, s2) + 1) for s1, e1 in was["clips"] for s2, e2 in beh["clips"])
+            assert shared >= 0.5 * min(frames(was["clips"]), frames(beh["clips"])), (beh, was)
+    assert set(after["names_used"]) >= used | {b["name"] for b in after["behaviors"]}
+    assert sorted(set(log["checks"]["resegment_clips"])) == sorted(b["name"] for b in after["behaviors"])
 
 
 def test_nothing_is_cut_off_in_the_dope_sheet_sidebar_at_its_default_width(session):

@@ -212,6 +212,31 @@ def marker_state(obj, sc):
             "n_timeline": len(sc.timeline_markers), "n_pose": len(act.pose_markers)}
 
 
+def take_state(obj, source):
+    """What a refused Segment must leave as it was: the take's results and markers, the tracks,
+    the actions and which one plays."""
+    act = bpy.data.actions.get(source)
+    sc = bpy.context.scene
+    return {"summary": act.get("bs_segment_summary") if act else None,
+            "timeline": sorted((m.name, m.frame) for m in sc.timeline_markers),
+            "pose": sorted((m.name, m.frame) for m in act.pose_markers) if act else None,
+            "tracks": [t.name for t in obj.animation_data.nla_tracks],
+            "actions": sorted(a.name for a in bpy.data.actions), "active": obj.animation_data.action.name}
+
+
+def refused_segment(area, obj, source):
+    """Segment pressed while an extracted cycle is the active action: the panel's reason for the
+    greyed button and what the operator answers."""
+    before = take_state(obj, source)
+    with override(area, 'UI'):
+        why = EXT.ui.panels.why_greyed(bpy.types.BSSEG_OT_segment_action, bpy.context)
+        try:
+            answer = sorted(bpy.ops.bsseg.segment_action('INVOKE_DEFAULT'))
+        except RuntimeError as exc:
+            answer = str(exc)
+    return {"why": why, "answer": answer, "active": obj.animation_data.action.name, "before": before}
+
+
 def key(win, kind, x, y):
     """A key press and release with the mouse at window pixel (x, y)."""
     win.event_simulate(type='MOUSEMOVE', value='NOTHING', x=x, y=y)
@@ -484,16 +509,18 @@ def session():
     obj, sc = rig(), bpy.context.scene
     edit["added"] = [added, marker_state(obj, sc)]
     # move that marker 10 frames (marker.move, G's operator), Update: the cut follows, still one marker
-    if added:
+    if added:                   # Update named it after the behaviour that starts there: found by its frame
         with override(big):
             bpy.ops.marker.select_all(action='DESELECT')
-        sc.timeline_markers[added[0][0]].select = True
+        mark = next(m for m in sc.timeline_markers if m.frame == added[0][1])
+        mark.select, mark_name = True, mark.name
         with override(big):
             bpy.ops.marker.move(frames=10)
         yield 0.2
         yield from wait_modal(big, lambda: bpy.ops.bsseg.update_from_markers('INVOKE_DEFAULT'), name="update_move")
         obj, sc = rig(), bpy.context.scene
-        edit["moved"] = [sc.timeline_markers[added[0][0]].frame, marker_state(obj, sc)]
+        edit["moved"] = [added[0][1] + 10 if any(m.frame == added[0][1] + 10 for m in sc.timeline_markers) else None,
+                         marker_state(obj, sc), mark_name]
     # rename a behaviour, merge another into it through the dialog (drawn, then confirmed), split one off
     next(c for c in obj.bs_segment_clips if c.number != obj.bs_segment_clips[0].number).name = "Punch"
     yield 0.2
@@ -548,6 +575,12 @@ def session():
         shot("cycle", crop=(ui.x, ui.y, ui.width, ui.height))
     with override(big):
         bpy.ops.screen.animation_cancel(restore_frame=True)
+    # the cycle is active: Segment is refused with the reason (greyed in the panel), nothing changes
+    cycles["segment_refused"] = refused_segment(big, obj, cycles["IN_PLACE"]["tag"]["source"])
+    yield 0.3
+    cycles["segment_refused"]["unchanged"] = cycles["segment_refused"].pop("before") == take_state(
+        obj, cycles["IN_PLACE"]["tag"]["source"])
+    cycles["segment_refused"]["jobs"] = len(jobs())
     with override(big, 'UI'):
         bpy.ops.bsseg.play_cycle()
     cycles["back"] = obj.animation_data.action.name
@@ -566,6 +599,17 @@ def session():
     LOG["checks"]["dopesheet_cut_off"] = cut_off(big)       # the sidebar at its default width
     if ARGS.shots:
         shot("action_editor")
+
+    # Segment again with another preset: no behaviour gets a name any behaviour of this take has had
+    obj = rig()
+    before = summary_of(obj)
+    bpy.context.scene.bs_segment.preset = 'posture'
+    yield from wait_modal(big, lambda: bpy.ops.bsseg.segment_action('INVOKE_DEFAULT'), name="resegment")
+    obj = rig()
+    after = summary_of(obj)
+    LOG["checks"]["resegment"] = [{k: s[k] for k in ("behaviors", "names_used", "preset")} for s in (before, after)]
+    LOG["checks"]["resegment_clips"] = clip_names(obj)
+    bpy.context.scene.bs_segment.preset = 'default'
 
     # nothing selected, then nothing segmented: the panels say so
     bpy.context.view_layer.objects.active = None
