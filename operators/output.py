@@ -128,6 +128,17 @@ def carry_names(summary, previous):
                       same_naming=bool(previous.get("by_kind", True)) == bool(summary.get("by_kind", True)))
 
 
+def name_report(report, summary):
+    """Give the core's ``report`` (in place: the batch command writes the same dict) the names of
+    ``summary``'s behaviours (by the core's behaviour id), so every output says one name."""
+    names = {b.get("id"): b["name"] for b in summary["behaviors"]}
+    for b in report.get("behaviors", []):
+        b["name"] = names.get(b.get("id"), b.get("name"))
+    for s in report.get("segments", []):
+        s["behavior_name"] = names.get(s.get("behavior"), s.get("behavior_name"))
+    return report
+
+
 def _name_segments(summary):
     names = {b["number"]: b["name"] for b in summary["behaviors"]}
     for s in summary["segments"]:
@@ -321,6 +332,7 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
     previous = load_summary(action)
     if not keep_names:
         carry_names(summary, previous)
+        name_report(report, summary)
     if adopt is None:           # a user's marker that was a cut's and sits at a cut again stays its marker
         was = (previous or {}).get("adopted_markers") or {}
         adopt = {kind: {int(m.frame): m.name for m in markers

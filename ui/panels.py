@@ -11,6 +11,7 @@ import bpy
 
 from ..operators import clips as clip_ops, count as count_ops, edit, output, stored, takes
 from ..operators.job import running
+from ..operators.read_action import not_a_take
 
 
 def output_jobs(obj):
@@ -136,6 +137,9 @@ class _BehaviorPanel:
         for job in output_jobs(obj):
             layout.label(text=job.short_status(), icon='SORTTIME')
         layout.operator("bsseg.segment_action", icon='SEQ_STRIP_DUPLICATE')
+        not_take = not_a_take(action) if action is not None else None       # a cycle or clip of ours
+        for k, part in enumerate(_wrap_words(not_take or "", chars_per_line(context))):
+            layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
         layout.operator("bsseg.clear_segmentation", icon='X')
 
     def draw_expert(self, context):

@@ -55,6 +55,9 @@ def test_names_after_a_resegment_with_another_preset_are_never_reused(fresh):
         names = [b["name"] for b in after["behaviors"]]
         assert not {"Behaviour 1", "Behaviour 3"} & set(names), (preset, n_cuts, names)
         assert [t.name for t in su.own_tracks(obj)] == names
+        report = json.loads(action["bs_segment_report"])                 # the report says the same names
+        assert [b["name"] for b in report["behaviors"]] == names
+        assert [s["behavior_name"] for s in report["segments"]] == [s["behavior_name"] for s in after["segments"]]
         assert [c.name for c in obj.bs_segment_clips] == [s["behavior_name"] for s in after["segments"]]
     # the walk found again under every preset keeps the user's name; the new ones got new numbers
     assert "Walk" in names and any(n.startswith("Behaviour ") and int(n.split()[1]) > 3 for n in names), names

@@ -114,6 +114,7 @@ def test_segment_on_an_extracted_cycle_or_a_split_clip_is_refused_with_the_reaso
     why = _why(ext, bpy, "BSSEG_OT_segment_action")
     assert why == f"'{cycle.name}' is a cycle extracted from 'RigAction', not a take: Back to 'RigAction' " \
                   "and segment that", why
+    assert why in " ".join(_draw(ext, bpy.context, "draw_settings").labels)      # said under the button
     with pytest.raises(RuntimeError, match="not a take"):
         bpy.ops.bsseg.segment_action()
     with pytest.raises(ext.operators.pipeline.SegmentFailed, match="not a take"):    # the batch path too
