@@ -37,7 +37,7 @@ VERSION = 2
 _ROUND = 3                                   # frames compared to 1/1000 of a frame
 
 __all__ = ["Removal", "RecordError", "read_action_record", "own_tracks", "own_pose_markers",
-           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "hide_other_timeline_markers", "record_output", "rename", "has_record", "rigs_sharing"]
+           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "hide_other_timeline_markers", "record_output", "rename", "rigs_sharing"]
 
 
 class RecordError(Exception):
@@ -350,23 +350,6 @@ def rigs_sharing(action, obj=None):
     import bpy
     return [r["object"] for r in rec["rigs"]
             if (obj is None or r["object"] != _rig_name(obj)) and _alive(r, action, bpy.data.objects)]
-
-
-def has_record(obj):
-    """True when something of ours may be on ``obj`` (its rig entry, or a legacy record)."""
-    if obj is None:
-        return False
-    if LEGACY_OBJECT_KEY in obj:
-        return True
-    for act in _candidate_actions(obj):
-        if ACTION_KEY in act:
-            try:
-                rec = read_action_record(act)
-            except RecordError:
-                return True
-            if rec and _entry_for(rec, obj, act):
-                return True
-    return False
 
 
 # -- removing --------------------------------------------------------------------------------------
