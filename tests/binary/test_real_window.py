@@ -5,7 +5,8 @@ window on an Xvfb screen and runs tests/binary/blender_scripts/window_session.py
 drives the UI the way a user does: the import dialog, File > Import of a take, Segment from
 the sidebar (modal: cancelled with Esc, then run to the end), a click in the clip list, Copy,
 a rename, a moved marker and Update from Markers, the preview toggle, the Action editor with
-its pose markers, no armature and no segmentation. Every draw of the extension's panels and
+its pose markers, Segment while an extracted cycle plays (refused with the reason, nothing
+changed), a Segment again with the posture preset (no name reused), no armature and no segmentation. Every draw of the extension's panels and
 clip list is counted and any Python error from them fails the test.
 
 No Xvfb/ImageMagick in the root: skipped with the reason, except under CI=true (fails).

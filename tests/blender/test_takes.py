@@ -79,6 +79,8 @@ def test_each_action_keeps_its_own_segmentation_and_show_brings_it_back(two_take
     b_state = (take_b["bs_segment_summary"], _pose(take_b), _own_tracks(ext, obj, take_b), _timeline(bpy))
 
     # back to TakeA: the panel says what the markers show and offers Show; the edits that read them wait
+    bpy.context.scene.timeline_markers.new("mine", frame=a_cuts[0] + 20)     # the user's, while TakeB shows
+    a_timeline = sorted(a_timeline + [(a_cuts[0] + 20, "mine")])
     _assign(ext, obj, take_a)
     lay = _draw(ext, bpy.context, "draw_results")
     assert "bsseg.show_segmentation" in lay.operators and not lay.lists, lay.operators
@@ -96,10 +98,12 @@ def test_each_action_keeps_its_own_segmentation_and_show_brings_it_back(two_take
     assert _pose(take_a) == a_pose and _own_tracks(ext, obj, take_a) == a_tracks
     assert (take_b["bs_segment_summary"], _pose(take_b), _own_tracks(ext, obj, take_b)) == b_state[:3]
     assert _why(ext, bpy, "BSSEG_OT_update_from_markers") is None
+    assert bpy.ops.bsseg.update_from_markers() == {'FINISHED'}          # the user's marker is no cut of TakeA's
+    assert _summary(take_a)["cuts"] == a_cuts and _timeline(bpy) == a_timeline
     # Clear on TakeA removes TakeA's and nothing of TakeB's
     assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
     assert "bs_segment_summary" not in take_a and not _pose(take_a) and not _own_tracks(ext, obj, take_a)
-    assert _timeline(bpy) == [(30, "user")]
+    assert _timeline(bpy) == [(30, "user"), (a_cuts[0] + 20, "mine")]
     assert (take_b["bs_segment_summary"], _pose(take_b), _own_tracks(ext, obj, take_b)) == b_state[:3]
 
 
