@@ -9,8 +9,9 @@ import re
 
 import bpy
 
-from ..operators import clips as clip_ops, count as count_ops, edit, output, stored
+from ..operators import clips as clip_ops, count as count_ops, edit, output, stored, takes
 from ..operators.job import running
+from ..operators.read_action import not_a_take
 
 
 def output_jobs(obj):
@@ -136,6 +137,9 @@ class _BehaviorPanel:
         for job in output_jobs(obj):
             layout.label(text=job.short_status(), icon='SORTTIME')
         layout.operator("bsseg.segment_action", icon='SEQ_STRIP_DUPLICATE')
+        not_take = not_a_take(action) if action is not None else None       # a cycle or clip of ours
+        for k, part in enumerate(_wrap_words(not_take or "", chars_per_line(context))):
+            layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
         layout.operator("bsseg.clear_segmentation", icon='X')
 
     def draw_expert(self, context):
@@ -185,8 +189,15 @@ class _BehaviorPanel:
             more = row.row(align=True)
             more.enabled = n_cuts + 1 in counts
             more.operator("bsseg.step_cuts", text="", icon='ADD').step = 1
+        hidden = takes.not_shown(obj, context.scene, action, summary)     # another take's markers and list
+        if hidden:
+            for k, part in enumerate(_wrap_words(hidden, chars_per_line(context))):
+                layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
+            layout.operator("bsseg.show_segmentation", text=f"Show '{action.name}'", icon='HIDE_OFF')
         clips = getattr(obj, "bs_segment_clips", None)
-        if clips is not None and len(clips):
+        if hidden:
+            pass
+        elif clips is not None and len(clips):
             wide = _region_width(context) >= WIDE_LIST
             layout.label(text="Clips: behaviour, frames" + (", length, cycle" if wide else ""))
             layout.template_list("BSSEG_UL_clips", "", obj, "bs_segment_clips", obj, "bs_segment_clip_index",
