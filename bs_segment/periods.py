@@ -16,6 +16,11 @@ Lags run from ``min_seconds`` (0.25 s) to half the clip (two cycles must fit) or
 ``max_seconds`` (10 s), whichever is shorter. The search runs on at most 30 samples per
 second and 4,000 evenly spaced start times; the best lag is then refined at the source
 rate within one coarse step.
+
+The poses are always the same ones (:func:`cycle_features`: every bone's rotation vector),
+whatever the preset or the ``rotation`` and ``bones`` the cuts were found with: a clip's
+cycle is a function of its frames only, so two presets that cut the same clip give it the
+same cycle.
 """
 
 from __future__ import annotations
@@ -26,7 +31,11 @@ import numpy as np
 
 from .features import analysis_step
 
-__all__ = ["clip_period", "with_clip_periods", "known_clip_period", "weighted_cycle"]
+__all__ = ["clip_period", "with_clip_periods", "known_clip_period", "weighted_cycle", "cycle_features",
+           "CYCLE_ROTATION"]
+
+#: The pose representation cycles are read from (every bone, whatever the cut preset's).
+CYCLE_ROTATION = "expmap"
 
 #: Cycles are searched on at most this many samples per second.
 SEARCH_FPS = 30.0
@@ -51,6 +60,16 @@ def _starts(n_rows):
     if n_rows <= _MAX_STARTS:
         return np.arange(n_rows)
     return np.linspace(0, n_rows - 1, _MAX_STARTS).round().astype(np.int64)
+
+
+def cycle_features(motion, X=None, *, rotation=None, bones=None):
+    """The poses cycles are read from: ``X`` itself when it was built with
+    :data:`CYCLE_ROTATION` and every bone (``rotation``, ``bones``: how ``X`` was built),
+    else every bone's rotation vector from ``motion``."""
+    if X is not None and rotation == CYCLE_ROTATION and bones is None:
+        return X
+    from .features import pose_features
+    return pose_features(motion, rotation=CYCLE_ROTATION)[0]
 
 
 def clip_period(X, fps, *, min_seconds=0.25, max_seconds=10.0, min_dip=0.1):

@@ -34,7 +34,7 @@ from .key_words import key_words
 from .kinds import kind_reader
 from .motion import Motion
 from .presets import resolve_params
-from .periods import with_clip_periods
+from .periods import cycle_features, with_clip_periods
 
 __all__ = ["Segmentation", "segment", "check_cuts", "MIN_ANALYSIS_SAMPLES"]
 
@@ -165,9 +165,10 @@ def segment(motion, *, preset: str = "default", progress=None, fps=None, cuts=No
     if p["cycle_rule"] == "self_similarity":
         report(0.9, "cycles")
         known = {}
-        segments, behaviors = with_clip_periods(X, motion.fps, segments, behaviors, known=known)
+        Xc = cycle_features(motion, X, rotation=p["rotation"], bones=p["bones"])   # the same for every preset
+        segments, behaviors = with_clip_periods(Xc, motion.fps, segments, behaviors, known=known)
         steps = [replace(st, segments=sg, behaviors=bh) for st in steps
-                 for sg, bh in [with_clip_periods(X, motion.fps, st.segments, st.behaviors, known=known)]]
+                 for sg, bh in [with_clip_periods(Xc, motion.fps, st.segments, st.behaviors, known=known)]]
     name = kind_reader(motion)  # what the body does (kinds/)
     segments, behaviors = name(segments, behaviors)
     steps = [replace(st, segments=sg, behaviors=bh) for st in steps for sg, bh in [name(st.segments, st.behaviors)]]
