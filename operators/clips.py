@@ -7,12 +7,13 @@ the previous ones of the same kind and source that nothing else uses.
 """
 
 import json
+import uuid
 
 import bpy
 import numpy as np
 from bpy.props import EnumProperty, StringProperty
 
-from . import compat, output, stored
+from . import compat, output, ownership, stored
 from .cycle import loop_quality, make_loop, root_quality
 
 _TRAVEL = (('IN_PLACE', "In Place", "Take the root's travel over the floor out: the cycle stays where it starts "
@@ -112,10 +113,26 @@ def tagged_actions(source_name, kind):
 def _remove_previous(source_name, kind):
     removed = 0
     for act, _tag in tagged_actions(source_name, kind):
-        if compat.is_editable(act) and act.users - int(act.use_fake_user) == 0:
+        if _removable(act):
             bpy.data.actions.remove(act)
             removed += 1
     return removed
+
+
+def _remove_legacy_clips(source_name):
+    """Clip actions of an earlier version (no id: not recorded), replaced as they were then."""
+    for act, tag in tagged_actions(source_name, "clip"):
+        if "id" not in tag and _removable(act):
+            bpy.data.actions.remove(act)
+
+
+def _shifted(data, by):
+    """Key data moved ``by`` frames (keys and handles)."""
+    out = dict(data)
+    for k in ("co", "handle_left", "handle_right"):
+        out[k] = data[k].copy()
+        out[k][:, 0] += by
+    return out
 
 
 def _new_tagged_action(obj, name, tag):
@@ -149,8 +166,69 @@ def _summary_or_report(op, action):
         return None
 
 
+def _split_id(action):
+    """The id Split to Actions gave ``action`` (in its tag), or None."""
+    tag = tag_of(action)
+    return tag.get("id") if tag is not None and tag.get("kind") == "clip" else None
+
+
+def clip_action_names(source, summary):
+    """``[(name, behaviour name, start, end)]``: the action Split to Actions makes for each
+    clip of ``summary`` (named after the source, the behaviour and the clip, like the strip)."""
+    out = []
+    for beh in summary["behaviors"]:
+        for k, (start, end) in enumerate(beh["clips"], 1):
+            out.append((output.fit_name(f"{source.name} {output.strip_name(beh['name'], k)}"), beh["name"],
+                        int(start), int(end)))
+    return out
+
+
+def _removable(act):
+    return compat.is_editable(act) and act.users - int(act.use_fake_user) == 0
+
+
+def remove_split_actions(obj, action, *, keep_current=False):
+    """Remove the actions Split to Actions made from ``action`` (those still named as made and
+    used by nothing else; never an action it did not make, whatever its name).
+
+    ``keep_current``: keep those that still are a clip of ``action``'s segmentation under the
+    same name and frames (a re-segment or edit that found the clip again). ``obj``: the rig
+    (its segmentation is the action's). Returns ``(removed, left)``: the count removed and the
+    names of ours left (renamed, copied or used since), which are then no longer ours.
+    """
+    import bpy
+    ours, changed = ownership.own_split_actions(action, bpy.data, _split_id)
+    current = set()
+    if keep_current:
+        summary = output.load_summary(action)
+        current = {(n, b, s, e) for n, b, s, e in clip_action_names(action, summary)} if summary else set()
+    kept, left, removed = [], [a.name for a in changed], 0
+    for act in ours:
+        tag = tag_of(act)
+        if (act.name, tag.get("behavior"), tag.get("start"), tag.get("end")) in current:
+            kept.append(act)
+        elif _removable(act):
+            bpy.data.actions.remove(act)
+            removed += 1
+        else:
+            left.append(act.name)
+    if compat.is_editable(action):
+        ownership.forget_split_actions(action, keep=kept)
+    return removed, left
+
+
+def mute_strips_for_export(obj, action):
+    """Mute the strips of our NLA tracks of ``action`` on ``obj`` (a soloed track's apart):
+    glTF's Actions mode exports every unmuted single-strip track as an animation of the whole
+    source and warns about the others; the clips are exported as the split actions."""
+    for track in ownership.own_tracks(obj, action):
+        if not track.is_solo:
+            for strip in track.strips:
+                strip.mute = True
+
+
 class BSSEG_OT_split_to_actions(bpy.types.Operator):
-    """Copy every clip of the segmented action into its own new action (the original is kept)"""
+    """Copy every clip into its own new action starting at frame 0, for a game engine (the original is kept)"""
     bl_idname = "bsseg.split_to_actions"
     bl_label = "Split to Actions"
     bl_options = {'REGISTER', 'UNDO'}
@@ -169,28 +247,32 @@ class BSSEG_OT_split_to_actions(bpy.types.Operator):
         if not fcurves:
             self.report({'ERROR'}, f"Action '{source.name}' has no F-curves")
             return {'CANCELLED'}
-        clips = []
-        for beh in summary["behaviors"]:
-            for k, (start, end) in enumerate(beh["clips"], 1):
-                clips.append((beh["name"], k, start, end))
+        clips = clip_action_names(source, summary)
         if not clips:
             self.report({'ERROR'}, "The segmentation has no clips")
             return {'CANCELLED'}
-        keys = [[(fc, _clip_keys(fc, start, end)) for fc in fcurves] for _l, _k, start, end in clips]
-        _remove_previous(source.name, "clip")
-        for (let, k, start, end), per_curve in zip(clips, keys):
-            tag = {"source": source.name, "source_id": _record_id(source), "kind": "clip", "behavior": let,
-                   "start": start, "end": end}
-            action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} {output.strip_name(let, k)}", tag)
+        keys = [[(fc, _clip_keys(fc, start, end)) for fc in fcurves] for _n, _b, start, end in clips]
+        _removed, left = remove_split_actions(obj, source)
+        _remove_legacy_clips(source.name)
+        made = []
+        for (name, beh, start, end), per_curve in zip(clips, keys):
+            tag = {"source": source.name, "source_id": _record_id(source), "kind": "clip", "behavior": beh,
+                   "start": start, "end": end, "id": uuid.uuid4().hex}
+            action, _slot, new_curves = _new_tagged_action(obj, name, tag)
             for fc, data in per_curve:
                 group = fc.group.name if fc.group else ""
                 dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, group)
                 dst.extrapolation = fc.extrapolation
-                _set_keys(dst, data)
+                _set_keys(dst, _shifted(data, -start))      # the clip starts at frame 0: time 0 in an engine
             action.use_frame_range = True
-            action.frame_start = start
-            action.frame_end = max(end, start + 1)
-        self.report({'INFO'}, f"{len(clips)} actions from '{source.name}'")
+            action.frame_start = 0
+            action.frame_end = max(end - start, 1)
+            made.append((action, tag["id"]))
+        ownership.record_split_actions(source, made)
+        mute_strips_for_export(obj, source)
+        note = f"; left (renamed or used since): {', '.join(left)}" if left else ""
+        self.report({'WARNING'} if left else {'INFO'},
+                    f"{len(clips)} actions from '{source.name}', each from frame 0{note}")
         return {'FINISHED'}
 
 
@@ -305,7 +387,7 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
                **{f"loop_{key}": round(quality[key], 3) for key in
                   ("pose_deg", "velocity_deg", "root_cm", "root_velocity_cm", "travel_cm")}}
         action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['name']}", tag)
-        xs = np.arange(1.0, length + 2.0)
+        xs = np.arange(0.0, length + 1.0)             # from frame 0: time 0 in a game engine
         for fc in fcurves:
             group = fc.group.name if fc.group else ""
             dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, group)
@@ -316,11 +398,10 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
                 mod.mode_before = mod.mode_after = 'REPEAT_OFFSET'
             dst.update()
         action.use_frame_range = True
-        action.frame_start = 1
-        action.frame_end = 1 + length
+        action.frame_start = 0
+        action.frame_end = length
         action.use_cyclic = True
-        self.report({'INFO'}, f"{beh['name']}: {cycle_note(beh, own, length, k + 1)}; "
-                              f"{seam_note(tag)}; in '{action.name}' (Play Cycle in the panel)")
+        self.report({'INFO'}, f"'{action.name}': {length} frames from {beh['name']} clip {k + 1}; {seam_note(tag)}")
         return {'FINISHED'}
 
 
@@ -336,8 +417,50 @@ def _object_slot(action):
     return next((s for s in slots if getattr(s, "target_id_type", "OBJECT") == "OBJECT"), None)
 
 
+PREVIEW_KEY = "bs_segment_preview"      # scene: the preview range before Play Cycle, for Back
+
+
+def _remember_preview(scene):
+    if PREVIEW_KEY not in scene:            # a second Play keeps the range from before the first
+        scene[PREVIEW_KEY] = json.dumps({"use": bool(scene.use_preview_range), "start": scene.frame_preview_start,
+                                         "end": scene.frame_preview_end, "frame": scene.frame_current})
+
+
+def _restore_preview(scene):
+    try:
+        was = json.loads(scene.get(PREVIEW_KEY) or "null")
+    except ValueError:
+        was = None
+    if PREVIEW_KEY in scene:
+        del scene[PREVIEW_KEY]
+    if not isinstance(was, dict) or not all(isinstance(was.get(k), (int, bool)) for k in ("use", "start", "end", "frame")):
+        return                              # a setting edited into nonsense: the range stays
+    _set_preview(scene, int(was["start"]), int(was["end"]))
+    scene.use_preview_range = bool(was["use"])
+    scene.frame_current = int(was["frame"])
+
+
+def _set_preview(scene, start, end):
+    """Turn the preview range on and set it exactly: while it is off, Blender starts a range set
+    from the scene's; and it moves the other end along when one passes it (so the end goes
+    first when the range moves right, else the start)."""
+    scene.use_preview_range = True
+    if start > scene.frame_preview_end:
+        scene.frame_preview_end, scene.frame_preview_start = end, start
+    else:
+        scene.frame_preview_start, scene.frame_preview_end = start, end
+
+
+def cycle_preview(tag):
+    """The preview range that plays a cycle once per loop: frame 0 to the frame before its
+    last (the last frame is the first pose again)."""
+    length = max(1, int(tag.get("end", 0)) - int(tag.get("start", 0)))
+    return 0, max(0, length - 1)
+
+
 class BSSEG_OT_play_cycle(bpy.types.Operator):
-    """Play an extracted cycle on the armature (it becomes the active action; Back to the source undoes that)"""
+    """Play an extracted cycle on the armature over a preview range of one loop (it becomes the active action; \
+Back to the source gives the action and the preview range back)"""
     bl_idname = "bsseg.play_cycle"
     bl_label = "Play Cycle"
     bl_options = {'REGISTER', 'UNDO'}
@@ -370,33 +493,35 @@ class BSSEG_OT_play_cycle(bpy.types.Operator):
                 self.report({'ERROR'}, "The active action is not an extracted cycle with its source in this file")
                 return {'CANCELLED'}
         compat.assign_action(obj, act, _object_slot(act))
+        scene = context.scene
         if self.action:
-            context.scene.frame_current = 1
+            _remember_preview(scene)
+            _set_preview(scene, *cycle_preview(tag))
+            scene.frame_current = scene.frame_preview_start
             if context.screen is not None and not context.screen.is_animation_playing:
                 bpy.ops.screen.animation_play()
+        else:
+            _restore_preview(scene)
         self.report({'INFO'}, f"Playing '{act.name}'" if self.action else f"Back to '{act.name}'")
         return {'FINISHED'}
 
 
-def cycle_note(beh, own, length, k):
-    """The cycle figure, said the way the panel says it, and why the two may differ."""
-    panel = beh["cycle_frames"]
-    n = len(beh["clips"])
-    if own is None or n == 1 or abs(own - panel) < 0.05:
-        return f"{length} frames (the panel's {panel:.1f}, to whole frames)"
-    return (f"{length} frames, clip {k}'s own cycle ({own:.1f}); the panel's {panel:.1f} is the mean "
-            f"over the behaviour's {n} clips")
-
-
 def seam_note(tag):
-    """How the source cycle closed (what the loop spreads over the cycle), from its tag."""
-    text = (f"loop seam: pose {tag['loop_pose_deg']:.1f} deg ({tag.get('loop_pose_bone') or '-'}), "
-            f"velocity {tag['loop_velocity_deg']:.1f} deg/frame ({tag.get('loop_velocity_bone') or '-'})")
+    """What closing the loop took, in one short phrase: the pose gap between the source cycle's
+    last and first frame (the largest of any bone), which the loop spreads over the cycle."""
+    return f"closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop"
+
+
+def seam_lines(tag):
+    """The panel's lines on how the loop was closed (the source cycle's mismatches, now gone)."""
+    lines = [f"Closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop",
+             f"and a {tag['loop_velocity_deg']:.1f}\u00b0/frame speed gap"]
     if tag.get("root_bone"):
+        lines += [f"Root: closed a {tag.get('loop_root_cm', 0.0):.1f} cm height gap",
+                  f"and a {tag.get('loop_root_velocity_cm', 0.0):.1f} cm/frame speed gap"]
         how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
-        text += (f"; root {tag['loop_root_cm']:.1f} cm, {tag['loop_root_velocity_cm']:.1f} cm/frame "
-                 f"(travel {tag['loop_travel_cm']:.0f} cm {how})")
-    return text
+        lines.append(f"Travel {tag.get('loop_travel_cm', 0.0):.0f} cm {how}")
+    return lines
 
 
 classes = (BSSEG_OT_split_to_actions, BSSEG_OT_extract_cycle, BSSEG_OT_play_cycle)

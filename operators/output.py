@@ -253,7 +253,15 @@ def clear_output(obj, bpy_data, *, keep_action=None):
     adt = obj.animation_data
     action = adt.action if adt is not None else None
     problem = stored.summary_problem(action) if action is not None and action != keep_action else None
+    split = (0, [])
+    if action is not None and keep_action is None and compat.is_editable(action) \
+            and not ownership.rigs_sharing(action, obj):
+        from .clips import remove_split_actions     # Clear: the split actions go with the results
+        split = remove_split_actions(obj, action)
     removal = ownership.clear_rig(obj, bpy_data, keep_action=keep_action, results_keys=stored.RESULT_KEYS)
+    removal.split_actions = split[0]
+    if split[1]:
+        removal.left.append("split actions " + ", ".join(split[1]))
     _clear_clip_list(obj)
     if action is not None and action != keep_action and compat.is_editable(action) \
             and not ownership.rigs_sharing(action, obj):
@@ -337,6 +345,7 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
             strip.extrapolation = 'NOTHING'
             strip.blend_type = 'REPLACE'
             strip.use_sync_length = False
+            strip.mute = True                # glTF's Actions mode exports only the split actions
         beh["track"] = track.name
         tracks.append(track)
     # The new strips must not change what plays: the source action stays active.
@@ -349,6 +358,10 @@ def write_output(obj, scene, source, summary, report, *, keep_names=False, adopt
     action[REPORT_KEY] = json.dumps(_py(report), separators=(",", ":"))
     action[SUMMARY_KEY] = json.dumps(summary, separators=(",", ":"))
     sync_clip_list(obj, summary, active=active)
+    from .clips import remove_split_actions     # the split actions that are no clip of this any more
+    _n, left = remove_split_actions(obj, action, keep_current=True)
+    if left:
+        removal.left.append("split actions " + ", ".join(left))
     return removal
 
 
@@ -473,6 +486,10 @@ def preview_behavior(obj, number):
         if other != track:
             other.is_solo = False
             other.mute = True
+            for strip in other.strips:
+                strip.mute = True
     track.is_solo = on
     track.mute = not on
+    for strip in track.strips:          # our strips are muted for glTF's Actions mode
+        strip.mute = not on
     return on

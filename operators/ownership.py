@@ -34,10 +34,12 @@ ACTION_KEY = "bs_segment_output"
 SCENE_KEY = "bs_segment_markers"
 LEGACY_OBJECT_KEY = "bs_segment_output"      # before records moved to the action (name-based)
 VERSION = 2
+SPLIT_KEY = "split_actions"                  # in the action's record: [name, id] of its Split to Actions output
 _ROUND = 3                                   # frames compared to 1/1000 of a frame
 
 __all__ = ["Removal", "RecordError", "read_action_record", "own_tracks", "own_pose_markers",
-           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing"]
+           "own_timeline_markers", "recorded_timeline_markers", "scenes_with_markers", "clear_rig", "record_output", "rename", "has_record", "rigs_sharing",
+           "record_split_actions", "own_split_actions", "forget_split_actions"]
 
 
 class RecordError(Exception):
@@ -52,6 +54,7 @@ class Removal:
         self.pose_markers = 0
         self.tracks = 0
         self.strips = 0
+        self.split_actions = 0  # actions Split to Actions made
         self.left = []          # one line per item of ours left (changed by hand)
         self.kept_for = []      # rigs still using the action's markers and results
         self.unreadable = []    # records that could not be read (left, reported once)
@@ -121,6 +124,10 @@ def read_action_record(action):
         raise RecordError(f"{what} has no list of rigs")
     for r in rigs:
         _check_tracks(r.get("tracks"), what + " (tracks)")
+    split = data.setdefault(SPLIT_KEY, [])
+    if not isinstance(split, list) or not all(isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p)
+                                              for p in split):
+        raise RecordError(f"{what} has split actions that are not [name, id]")
     return data
 
 
@@ -145,7 +152,7 @@ def _write_scene_record(scene, per_action):
 
 
 def _write_action_record(action, rec, *, keep=False):
-    if rec["rigs"] or rec["pose_markers"] or keep:
+    if rec["rigs"] or rec["pose_markers"] or rec.get(SPLIT_KEY) or keep:
         action[ACTION_KEY] = json.dumps(rec, separators=(",", ":"))
     elif ACTION_KEY in action:
         del action[ACTION_KEY]
@@ -558,3 +565,42 @@ def _rename_pair(pairs, old, frame, new):
         if p == _pair(old, frame):
             p[0] = new
             return
+
+
+# -- Split to Actions ------------------------------------------------------------------------------
+
+def record_split_actions(action, made):
+    """Record ``made`` (``[(new action, its id)]``, the id also in the new action's tag) as the
+    actions Split to Actions made from ``action`` (added to those recorded)."""
+    rec = _fresh_record(action)
+    rec.setdefault(SPLIT_KEY, []).extend([a.name, str(i)] for a, i in made)
+    _write_action_record(action, rec, keep=True)
+
+
+def own_split_actions(action, bpy_data, id_of):
+    """``(ours, changed)``: the actions Split to Actions made from ``action`` and still named as
+    made, and the recorded ones found renamed or copied by hand (same id, another name: those
+    are the user's now). ``id_of(action)``: the id in an action's tag, or None."""
+    try:
+        rec = read_action_record(action)
+    except RecordError:
+        return [], []
+    recorded = {i: name for name, i in (rec or {}).get(SPLIT_KEY, [])}
+    ours, changed = [], []
+    for act in bpy_data.actions:
+        i = id_of(act) if act != action else None
+        if i in recorded:
+            (ours if act.name == recorded[i] else changed).append(act)
+    return ours, changed
+
+
+def forget_split_actions(action, keep=()):
+    """Drop the record of ``action``'s split actions except those of ``keep`` (actions)."""
+    try:
+        rec = read_action_record(action)
+    except RecordError:
+        return
+    if rec is not None:
+        names = {a.name for a in keep}
+        rec[SPLIT_KEY] = [p for p in rec[SPLIT_KEY] if p[0] in names]
+        _write_action_record(action, rec)

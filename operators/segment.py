@@ -206,6 +206,8 @@ class BSSEG_OT_clear_segmentation(bpy.types.Operator):
         removal = output.clear_output(context.active_object, bpy.data)
         text = (f"Removed {removal.markers} markers, {removal.pose_markers} pose markers, "
                 f"{removal.tracks} tracks")
+        if removal.split_actions:
+            text += f", {removal.split_actions} split actions"
         notes = removal.notes()
         self.report({'WARNING'} if notes else {'INFO'}, "; ".join([text, *notes]))
         return {'FINISHED'}

@@ -252,12 +252,8 @@ def draw_cycle(layout, action, tag, *, playing):
     secs = f" ({length / fps:.2f} s)" if fps else ""
     col.label(text=f"{tag.get('behavior', '?')}, clip {tag.get('clip', '?')}: {length} frames{secs}")
     if "loop_pose_deg" in tag:
-        col.label(text=f"Seam: pose {tag['loop_pose_deg']:.1f} deg, {tag['loop_velocity_deg']:.1f} deg/frame")
-    if tag.get("root_bone"):
-        col.label(text=f"Root: {tag.get('loop_root_cm', 0.0):.1f} cm, "
-                       f"{tag.get('loop_root_velocity_cm', 0.0):.1f} cm/frame")
-        how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
-        col.label(text=f"Travel {tag.get('loop_travel_cm', 0.0):.0f} cm {how}")
+        for line in clip_ops.seam_lines(tag):
+            col.label(text=line)
     if playing:
         source = clip_ops.source_action(tag)
         box.operator("bsseg.play_cycle", text=f"Back to {source.name if source else tag.get('source', '?')}",

@@ -41,16 +41,16 @@ def test_split_to_actions_copies_every_clip(segmented):
     assert sorted((t["start"], t["end"]) for _a, t in clips) == sorted((s["start"], s["end"]) for s in summary["segments"])
     for act, tag in clips:
         assert act.use_fake_user and act.use_frame_range
-        assert (act.frame_start, act.frame_end) == (tag["start"], tag["end"])
+        assert (act.frame_start, act.frame_end) == (0, tag["end"] - tag["start"])     # from frame 0: time 0
         curves = su._fcurves(act, _slot(act))
         assert {(fc.data_path, fc.array_index) for fc in curves} == set(src)
         for fc in curves:
             co = np.empty(2 * len(fc.keyframe_points))
             fc.keyframe_points.foreach_get("co", co)
             xs, ys = co[0::2], co[1::2]
-            assert xs[0] == tag["start"] and xs[-1] == tag["end"]
+            assert xs[0] == 0 and xs[-1] == tag["end"] - tag["start"]
             ref = src[(fc.data_path, fc.array_index)]
-            assert np.allclose(ys, [ref.evaluate(x) for x in xs], atol=1e-6)
+            assert np.allclose(ys, [ref.evaluate(x + tag["start"]) for x in xs], atol=1e-6)
     assert su.fcurve_digest(action) == digest and obj.animation_data.action == action
     # re-running replaces the unused previous clip actions instead of adding more
     n_actions = len(bpy.data.actions)
@@ -90,8 +90,8 @@ def _root_world(obj, act, frames, root="root"):
 
 
 def _seam_steps(frames, length):
-    """Indices of the steps between samples that touch a seam (frame 1 + k * length)."""
-    seams = [1.0 + k * length for k in (1, 2)]
+    """Indices of the steps between samples that touch a seam (frame k * length)."""
+    seams = [float(k * length) for k in (1, 2)]
     return {i for i in range(len(frames) - 1) for t in seams if frames[i] <= t <= frames[i + 1]}
 
 
@@ -125,11 +125,11 @@ def test_extract_cycle_is_a_cyclic_action_whose_last_pose_is_its_first(travellin
     assert tag["behavior"] == beh["name"]
     start, end = max(beh["clips"], key=lambda c: c[1] - c[0])
     assert start <= tag["start"] and tag["end"] <= end
-    assert act.use_cyclic and act.use_frame_range and (act.frame_start, act.frame_end) == (1, 1 + length)
+    assert act.use_cyclic and act.use_frame_range and (act.frame_start, act.frame_end) == (0, length)
     for fc in su._fcurves(act, _slot(act)):
         assert [m.type for m in fc.modifiers] == ['CYCLES']
-        assert (fc.keyframe_points[0].co[0], fc.keyframe_points[-1].co[0]) == (1, 1 + length)
-    for bone, (first, last) in _poses(obj, act, [1, 1 + length]).items():
+        assert (fc.keyframe_points[0].co[0], fc.keyframe_points[-1].co[0]) == (0, length)
+    for bone, (first, last) in _poses(obj, act, [0, length]).items():
         assert first.rotation_difference(last).angle < 1e-4, bone            # the same pose at both ends
     assert su.fcurve_digest(action) == digest
     with pytest.raises(TypeError):
@@ -139,7 +139,7 @@ def test_extract_cycle_is_a_cyclic_action_whose_last_pose_is_its_first(travellin
 def test_extract_cycle_in_place_takes_the_travel_out_and_does_not_jump(travelling):
     bpy, obj, action, beh = travelling
     act, tag, length = _extract(bpy, beh, 'IN_PLACE')
-    frames = np.arange(1.0, 1.0 + 3 * length + 0.5, 0.5)            # three loops, every half frame
+    frames = np.arange(0.0, 3 * length + 0.5, 0.5)            # three loops, every half frame
     seams = _seam_steps(frames, length)
     pos = _root_world(obj, act, frames)
     src = _root_world(obj, action, [tag["start"], tag["end"]])
@@ -164,7 +164,7 @@ def test_extract_cycle_carry_on_repeats_the_travel_with_offset(travelling):
     curves = _curves_of(act)
     for i in range(3):
         assert curves[('pose.bones["root"].location', i)].modifiers[0].mode_after == 'REPEAT_OFFSET'
-    frames = np.arange(1.0, 1.0 + 3 * length + 0.5, 0.5)
+    frames = np.arange(0.0, 3 * length + 0.5, 0.5)
     seams = _seam_steps(frames, length)
     pos = _root_world(obj, act, frames)
     src = _root_world(obj, action, [tag["start"], tag["end"]])
@@ -221,13 +221,18 @@ def test_extract_cycle_from_a_chosen_clip_reports_the_figure_and_the_seam(segmen
     own = next(s["cycle_frames"] for s in summary["segments"] if s["start"] == start)
     assert tag["clip"] == 2 and start <= tag["start"] and tag["end"] <= end
     assert tag["end"] - tag["start"] == int(round(own)) and tag["cycle_frames"] == own
-    out = capfd.readouterr().out
-    # the same figure as the clip's row in the list, and why it differs from the behaviour's mean
-    assert f"{int(round(own))} frames" in out and f"the panel's {beh['cycle_frames']:.1f}" in out
+    out = [ln for ln in capfd.readouterr().out.splitlines() if "pose gap" in ln]
+    # one short line (issue 31): the cycle's length, its clip, the pose gap the loop closed; the
+    # rest is in the panel, and no bone is named
+    assert len(out) == 1, out
+    line = out[0]
+    assert f"{int(round(own))} frames from {beh['name']} clip 2" in line and len(line) <= 130, line
+    assert f"closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop" in line, line
+    assert not any(pb.name in line for pb in obj.pose.bones), line
+    assert "deg/frame" not in line and "Seam" not in line
     # the seam: a generated take repeats its cycle exactly, so a cycle of its own length closes
     # within a few degrees, and the figures are stored on the new action
     assert 0.0 <= tag["loop_pose_deg"] < 5.0 and 0.0 <= tag["loop_velocity_deg"] < 5.0, tag
-    assert "loop seam: pose" in out and "deg/frame" in out and "cm/frame" in out
     # a cycle one third too short does not close: the pose mismatch says so
     quality = ext.operators.cycle.loop_quality(obj, su._fcurves(action, getattr(obj.animation_data, "action_slot",
                                                                                 None)),
@@ -252,7 +257,7 @@ def test_quaternion_channels_run_on_across_the_seam(fresh):
     summary = json.loads(action["bs_segment_summary"])
     beh = next(b for b in summary["behaviors"] if b["cycle_frames"])
     act, _tag, length = _extract(bpy, beh, 'IN_PLACE')
-    frames = np.arange(1.0, 1.0 + 3 * length + 0.5, 0.5)
+    frames = np.arange(0.0, 3 * length + 0.5, 0.5)
     seams = _seam_steps(frames, length)
     for (path, i), fc in _curves_of(act).items():
         if path.endswith("rotation_quaternion"):

@@ -184,11 +184,14 @@ def test_an_extracted_cycle_is_shown_with_its_seam_and_can_be_played(fresh, ext)
     assert bpy.ops.bsseg.extract_cycle(travel='CARRY') == {'FINISHED'}
     lay = _draw(ext, bpy.context, "draw_results")
     assert "bsseg.play_cycle" in lay.operators
-    assert any(re.fullmatch(r"Seam: pose \d+\.\d deg, \d+\.\d deg/frame", l) for l in lay.labels), lay.labels
-    assert any(re.fullmatch(r"Root: \d+\.\d cm, \d+\.\d cm/frame", l) for l in lay.labels), lay.labels
+    # what the loop closed (the source clip's mismatch, now gone), not a pop in the loop (issue 31)
+    assert any(re.fullmatch("Closed a \\d+\\.\\d\u00b0 pose gap at the loop", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch("and a \\d+\\.\\d\u00b0/frame speed gap", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch(r"Root: closed a \d+\.\d cm height gap", l) for l in lay.labels), lay.labels
+    assert not any("Seam" in l or " deg" in l for l in lay.labels), lay.labels
     assert any(re.fullmatch(r"Travel \d+ cm carried on", l) for l in lay.labels), lay.labels
     cycle = next(a for a in bpy.data.actions if "bs_segment_clip" in a)
     assert bpy.ops.bsseg.play_cycle(action=cycle.name) == {'FINISHED'}
     lay = _draw(ext, bpy.context, "draw_results")          # the cycle is active: its figures and the way back
     assert cycle.name in lay.labels and "bsseg.play_cycle" in lay.operators
-    assert any(l.startswith("Seam: pose") for l in lay.labels)
+    assert any(l.startswith("Closed a ") for l in lay.labels)
