@@ -11,6 +11,7 @@ import bpy
 
 from ..operators import clips as clip_ops, count as count_ops, edit, output, stored
 from ..operators.job import running
+from .properties import ignored_by_preset
 
 
 def output_jobs(obj):
@@ -33,6 +34,11 @@ def _active_action(context):
 def _fmt_cycle(frames, fps):
     """A cycle the way every part of the panel says it: seconds, then frames."""
     return f"{frames / fps:.2f} s ({frames:.0f} frames)" if frames else "no cycle"
+
+
+def cycle_label(frames, fps):
+    """``Cycle 1.75 s (210 frames)``, or ``No cycle``."""
+    return f"Cycle {_fmt_cycle(frames, fps)}" if frames else "No cycle"
 
 
 def _cycle_seconds(frames, fps):
@@ -146,12 +152,10 @@ class _BehaviorPanel:
         layout.prop(settings, "use_custom")
         col = layout.column()
         col.enabled = settings.use_custom
-        col.prop(settings, "analysis_fps")
-        col.prop(settings, "cut_penalty")
-        col.prop(settings, "neighbor_share")
-        col.prop(settings, "theta")
-        col.prop(settings, "alpha")
-        col.prop(settings, "beta")
+        for name in ("analysis_fps", "cut_penalty", "neighbor_share", "theta", "alpha", "beta"):
+            row = col.row()
+            row.active = not ignored_by_preset(settings.preset, name)     # greyed: this preset ignores it
+            row.prop(settings, name)
 
     def draw_results(self, context):
         layout = self.layout
@@ -197,7 +201,7 @@ class _BehaviorPanel:
                 col = layout.column(align=True)
                 col.label(text=f"Clip {i + 1}: {seg.get('behavior_name') or '-'}")
                 col.label(text=f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s")
-                col.label(text=f"Cycle {_fmt_cycle(seg.get('cycle_frames'), fps)}")
+                col.label(text=cycle_label(seg.get('cycle_frames'), fps))
                 if 0 <= i < len(clips) and clips[i].details:
                     col.label(text=clips[i].details)
         else:
@@ -234,11 +238,13 @@ class _BehaviorPanel:
         if len(lines) > MAX_STRING_LINES:
             col.label(text=f"... {len(lines) - MAX_STRING_LINES} more lines (Copy gives all)")
         col = box.column(align=True)
-        col.label(text="Each behaviour: its letters, its cycle")
+        for part in _wrap_words("Each behaviour, its key word (the groups of poses it repeats, in order) "
+                                "and its cycle:", width):
+            col.label(text=part)
         for beh in summary["behaviors"]:
-            words = ", ".join(beh.get("words") or ([beh["word"]] if beh.get("word") else [])) or "-"
-            col.label(text=f"{beh['name']}: {words}")
-            col.label(text=f"cycle {_fmt_cycle(beh.get('cycle_frames'), fps)}", icon='BLANK1')
+            words = ", ".join(beh.get("words") or ([beh["word"]] if beh.get("word") else []))
+            col.label(text=f"{beh['name']}: key word {words}" if words else f"{beh['name']}: no key word")
+            col.label(text=cycle_label(beh.get('cycle_frames'), fps), icon='BLANK1')
 
 
 

@@ -16,6 +16,17 @@ def _preset_values(name):
         return {}
 
 
+#: Expert values a preset does not use: name -> test on the preset's values.
+_IGNORED = {"theta": lambda v: v.get("center_rule") != "gap",          # only the paper's gap rule reads it
+            "cut_penalty": lambda v: v.get("analysis") != "kernel"}    # the paper's cuts have no price
+
+
+def ignored_by_preset(preset, name):
+    """True when the preset ``preset`` does not use the expert value ``name`` (greyed in the panel)."""
+    test = _IGNORED.get(name)
+    return bool(test and test(_preset_values(preset)))
+
+
 def _on_preset(self, _context):
     values = _preset_values(self.preset)
     for prop, key in (("theta", "theta"), ("alpha", "alpha"), ("beta", "beta")):
@@ -77,41 +88,40 @@ class BSSEG_PG_settings(bpy.types.PropertyGroup):
     )
     analysis_fps: FloatProperty(
         name="Analysis Rate",
-        description="Poses per second the analysis looks at, 1-1000 (0 = every frame of the action); lower is faster",
+        description="Lower: faster, but a behaviour shorter than a few of these steps may be missed; higher: "
+                    "slower. Poses per second the analysis looks at, 1-1000 (0 = every frame of the action)",
         default=float(_DEFAULTS.get("analysis_fps") or 0.0), min=0.0, max=1000.0, soft_max=240.0,
         update=_on_analysis_fps,
     )
     cut_penalty: FloatProperty(
         name="Cut Threshold",
-        description="How much a cut must make the clips easier to tell apart before it is made, in seconds of "
-                    "the action's own variation within its behaviours (Default and Posture presets); higher = "
-                    "fewer, longer clips. Two clips that are told apart by less are one behaviour",
+        description="Higher: fewer cuts, longer clips; lower: more cuts, shorter clips (Default and Posture "
+                    "presets; Paper ignores it). A cut is made only where the clips on either side differ by "
+                    "more than this many seconds of the action's own variation",
         default=float(_DEFAULTS.get("cut_penalty") or 1.5), min=0.001, soft_max=10.0, precision=2,
     )
     neighbor_share: FloatProperty(
         name="Close Pose Pairs",
-        description="The share of all pairs of poses that count as close, in percent: it sets how near two "
-                    "poses must be to be neighbours when the poses are grouped into letters; larger = fewer, "
-                    "broader pose groups",
+        description="Larger: fewer, broader pose groups (letters), a shorter Behavior String; smaller: more, "
+                    "finer groups. The percentage of all pairs of poses that count as alike",
         default=1.0, min=0.01, max=49.9, subtype='PERCENTAGE',
     )
     theta: FloatProperty(
-        name="New Group Threshold",
-        description="How the pose groups (the letters) are found: each pose's standout is its density times "
-                    "its distance to any denser pose, scaled 0 to 1; where the sorted standouts drop by more "
-                    "than this, the poses above start groups of their own (Paper preset only); lower = more groups",
+        name="Group Cutoff",
+        description="Lower: more pose groups (letters), higher: fewer, for the Paper preset only (Default and "
+                    "Posture find the groups by the poses' own spread and ignore it)",
         default=0.05, min=0.0001, max=0.9999, precision=4,
     )
     alpha: FloatProperty(
         name="Pose Weight",
-        description="How much the difference of the poses counts when frames are grouped into pose groups "
-                    "(the letters)",
+        description="Higher: the pose groups (letters) follow how the body is posed more, and its speed less "
+                    "(Speed Weight)",
         default=1.0, min=0.001, soft_max=10.0,
     )
     beta: FloatProperty(
         name="Speed Weight",
-        description="How much the difference of the motion's speed counts when frames are grouped into pose "
-                    "groups (the letters)",
+        description="Higher: alike poses held at a different speed fall into different pose groups (letters); "
+                    "0: speed is ignored",
         default=0.0, min=0.0, soft_max=10.0,
     )
     name_by_kind: BoolProperty(

@@ -83,7 +83,7 @@ def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fr
     # the box first says what the letters and numbers are
     said = " ".join(labels[head:first])
     assert "Each letter is a group of alike poses" in said and "frames" in said, said
-    last = labels.index("Each behaviour: its letters, its cycle")
+    last = next(i for i, l in enumerate(labels) if l.startswith("Each behaviour, its key word"))
     lines = labels[first:last]
     assert "".join(lines) == summary["behavior_string"]
     assert len(lines) > 1 and all(re.fullmatch(r"(?:[A-Za-z]\d+)+", line) for line in lines)   # no run broken
@@ -91,9 +91,9 @@ def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fr
     fps = summary["fps"]
     for beh in summary["behaviors"]:
         words = ", ".join(beh["words"])
-        k = labels.index(f"{beh['name']}: {words}")
+        k = labels.index(f"{beh['name']}: key word {words}")
         if beh["cycle_frames"]:          # the cycle says its unit, seconds first, as the clip list does
-            assert labels[k + 1] == f"cycle {beh['cycle_frames'] / fps:.2f} s ({beh['cycle_frames']:.0f} frames)"
+            assert labels[k + 1] == f"Cycle {beh['cycle_frames'] / fps:.2f} s ({beh['cycle_frames']:.0f} frames)"
     # the active clip's length and cycle under the list, with their units
     seg = summary["segments"][bpy.context.active_object.bs_segment_clip_index]
     assert f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s" in labels
