@@ -365,6 +365,48 @@ def test_rerun_on_saved_file_replaces_its_own_output(installed, segmented):
 
 # --- bad input ---------------------------------------------------------------------------------------
 
+def _glb_animations(path: Path) -> dict:
+    """``{name: (first key time, last key time)}`` of a .glb (its JSON chunk, after the 12-byte header)."""
+    import struct
+    data = path.read_bytes()
+    assert data[:4] == b"glTF"
+    size, kind = struct.unpack_from("<I4s", data, 12)
+    assert kind == b"JSON"
+    doc = json.loads(data[20:20 + size])
+    out = {}
+    for anim in doc.get("animations", []):
+        times = [doc["accessors"][s["input"]] for s in anim["samplers"]]
+        assert anim["name"] not in out, anim["name"]
+        out[anim["name"]] = (min(t["min"][0] for t in times), max(t["max"][0] for t in times))
+    return out
+
+
+def test_gltf_export_one_animation_per_clip_from_time_0(installed, segmented):
+    """Issue 31: after Split to Actions and Extract Cycle, the binary's own glTF exporter in
+    Animation mode Actions (its defaults otherwise) writes one animation per clip named after it,
+    the cycle and the source take (and the user's own actions), each clip and the cycle from
+    time 0, and no warning."""
+    blend = segmented.dir / "scene-gltf.blend"
+    shutil.copy2(segmented.blend, blend)
+    glb = segmented.dir / "scene.glb"
+    r = installed.python("gltf_export.py", [installed.blender.inner(glb)], blend=blend, extension=True)
+    assert r.returncode == 0, r.describe()
+    got = r.json_after("BSSEG_GLTF")
+    assert got["split"] == got["extract"] == got["export"] == ["FINISHED"], got
+    assert "single-strip" not in r.stdout + r.stderr and "WARNING" not in r.stdout, r.describe()
+    anims = _glb_animations(glb)
+    # the user's own actions of the rig come along too (the exporter's Export all Armature Actions)
+    assert set(anims) - set(got["users"]) == set(got["clips"]) | set(got["cycles"]) | {got["source"]}, sorted(anims)
+    assert len(got["clips"]) == len(_entry(segmented)["report"]["segments"])
+    fps = got["fps"]
+    for name, (start, end) in got["clips"].items():
+        assert anims[name][0] == pytest.approx(0.0, abs=1e-6), name
+        assert anims[name][1] == pytest.approx((end - start) / fps, abs=0.5 / fps), name
+    for name, length in got["cycles"].items():
+        assert anims[name] == pytest.approx((0.0, length / fps), abs=0.5 / fps), name
+    print(f"\nglTF export of {len(anims)} animations: {got['seconds']:.1f} s")
+
+
 @pytest.fixture
 def scene_copy(installed, segmented, request):
     d = installed.folder / f"bad-{request.node.name[-20:]}".replace("[", "-").replace("]", "")
