@@ -166,12 +166,6 @@ def _summary_or_report(op, action):
         return None
 
 
-def _split_id(action):
-    """The id Split to Actions gave ``action`` (in its tag), or None."""
-    tag = tag_of(action)
-    return tag.get("id") if tag is not None and tag.get("kind") == "clip" else None
-
-
 def clip_action_names(source, summary):
     """``[(name, behaviour name, start, end)]``: the action Split to Actions makes for each
     clip of ``summary`` (named after the source, the behaviour and the clip, like the strip)."""
@@ -197,7 +191,7 @@ def remove_split_actions(obj, action, *, keep_current=False):
     names of ours left (renamed, copied or used since), which are then no longer ours.
     """
     import bpy
-    ours, changed = ownership.own_split_actions(action, bpy.data, _split_id)
+    ours, changed = ownership.own_split_actions(action, bpy.data, tag_of)
     current = set()
     if keep_current:
         summary = output.load_summary(action)

@@ -570,27 +570,29 @@ def _rename_pair(pairs, old, frame, new):
 # -- Split to Actions ------------------------------------------------------------------------------
 
 def record_split_actions(action, made):
-    """Record ``made`` (``[(new action, its id)]``, the id also in the new action's tag) as the
-    actions Split to Actions made from ``action`` (added to those recorded)."""
+    """Record ``made`` (``[(new action, the id in its tag)]``), made by Split to Actions from ``action``."""
     rec = _fresh_record(action)
     rec.setdefault(SPLIT_KEY, []).extend([a.name, str(i)] for a, i in made)
     _write_action_record(action, rec, keep=True)
 
 
-def own_split_actions(action, bpy_data, id_of):
-    """``(ours, changed)``: the actions Split to Actions made from ``action`` and still named as
-    made, and the recorded ones found renamed or copied by hand (same id, another name: those
-    are the user's now). ``id_of(action)``: the id in an action's tag, or None."""
+def own_split_actions(action, bpy_data, tag_of):
+    """``(ours, changed)``: the actions Split to Actions made from ``action`` (their tag holds a
+    recorded id and this record's: a Shift+D copy has its own) still named as made, and those
+    renamed or copied by hand (the user's now). ``tag_of(action)``: its tag (dict) or None."""
     try:
         rec = read_action_record(action)
     except RecordError:
         return [], []
-    recorded = {i: name for name, i in (rec or {}).get(SPLIT_KEY, [])}
+    rec = rec and _own_id(action, rec)      # first, so that a copy's new actions get its own id
+    if not rec or not rec[SPLIT_KEY]:
+        return [], []
+    recorded = {i: name for name, i in rec[SPLIT_KEY]}
     ours, changed = [], []
     for act in bpy_data.actions:
-        i = id_of(act) if act != action else None
-        if i in recorded:
-            (ours if act.name == recorded[i] else changed).append(act)
+        tag = tag_of(act) if act != action else None
+        if tag and tag.get("kind") == "clip" and tag.get("id") in recorded and tag.get("source_id") == rec["id"]:
+            (ours if act.name == recorded[tag["id"]] else changed).append(act)
     return ours, changed
 
 

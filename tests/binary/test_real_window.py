@@ -161,6 +161,11 @@ def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
             assert abs(travel_m - 3 * tag["loop_travel_cm"] / 100) < 0.02, (steps, tag)
     assert cycles["played"][0].startswith(cycles["IN_PLACE"]["tag"]["source"] + " cycle ")
     assert cycles["back"] == cycles["IN_PLACE"]["tag"]["source"]
+    # Play Cycle plays one loop over the preview range (frame 0 to the frame before the first pose
+    # comes again); Back gives the range before it back, on or off (issue 31)
+    length = cycles["CARRY"]["tag"]["end"] - cycles["CARRY"]["tag"]["start"]
+    assert cycles["preview_playing"] == [True, 0, length - 1], cycles
+    assert cycles["preview_back"] == cycles["preview_before"], cycles
 
 
 def test_nothing_is_cut_off_in_the_dope_sheet_sidebar_at_its_default_width(session):

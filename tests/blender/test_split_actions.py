@@ -126,3 +126,25 @@ def test_play_cycle_sets_the_preview_range_to_the_cycle_and_back_gives_it_back(s
     assert bpy.ops.ed.undo() == {'FINISHED'}
     scene = bpy.context.scene
     assert (scene.use_preview_range, scene.frame_preview_start, scene.frame_preview_end) == (was_on, 300, 700)
+
+
+def test_a_copy_of_the_rig_does_not_remove_the_originals_split_actions(split):
+    """Shift+D copies the action and its record (naming our split actions): Clear or Segment on
+    the copy leaves them; they go with the original's Clear."""
+    bpy, obj, action = split
+    names = set(_ours(bpy))
+    for o in bpy.context.view_layer.objects:
+        o.select_set(False)
+    obj.select_set(True)
+    assert bpy.ops.object.duplicate() == {'FINISHED'}
+    copy = bpy.context.view_layer.objects.active
+    if copy.animation_data.action == action:
+        pytest.skip("this Blender did not duplicate the action with the object")
+    bpy.context.scene.bs_segment.n_cuts = 2
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert set(_ours(bpy)) == names
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert set(_ours(bpy)) == names
+    bpy.context.view_layer.objects.active = obj
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert not _ours(bpy)

@@ -233,8 +233,8 @@ def seam_steps(obj, act, root="root"):
     else:
         fcs = list(act.fcurves)
     curves = {(fc.data_path, fc.array_index): fc for fc in fcs}
-    frames = [1.0 + 0.5 * i for i in range(6 * length + 1)]
-    seam = {i for i in range(len(frames) - 1) for t in (1.0 + length, 1.0 + 2 * length)
+    frames = [0.5 * i for i in range(6 * length + 1)]            # the loop starts at frame 0
+    seam = {i for i in range(len(frames) - 1) for t in (float(length), 2.0 * length)
             if frames[i] <= t <= frames[i + 1]}
     axes = obj.matrix_world.to_3x3() @ obj.pose.bones[root].bone.matrix_local.to_3x3()
     pos = [axes @ Vector([curves[(f'pose.bones["{root}"].location', i)].evaluate(f) for i in range(3)])
@@ -539,10 +539,14 @@ def session():
                     and json.loads(a["bs_segment_clip"]).get("kind") == "cycle"), None)
         cycles[travel] = {"result": sorted(r), "tag": json.loads(act["bs_segment_clip"]) if act else None,
                           "steps": seam_steps(obj, act) if act else None}
+    sc = bpy.context.scene
+    preview = lambda: [sc.use_preview_range, sc.frame_preview_start, sc.frame_preview_end]   # noqa: E731
+    cycles["preview_before"] = preview()
     with override(big, 'UI'):
         bpy.ops.bsseg.play_cycle(action=act.name)
     yield 1.0
     cycles["played"] = [obj.animation_data.action.name, window().screen.is_animation_playing]
+    cycles["preview_playing"] = preview()
     if ARGS.shots:
         ui = region_of(big, 'UI')
         shot("cycle", crop=(ui.x, ui.y, ui.width, ui.height))
@@ -551,6 +555,7 @@ def session():
     with override(big, 'UI'):
         bpy.ops.bsseg.play_cycle()
     cycles["back"] = obj.animation_data.action.name
+    cycles["preview_back"] = preview()
     redraw()
 
     # the action editor with the pose markers and our sidebar
