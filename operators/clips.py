@@ -3,7 +3,10 @@
 
 The source action is only read. New actions carry ``action["bs_segment_clip"]`` (JSON:
 source, kind, behaviour, range) and a fake user so they are saved; a re-run removes
-the previous ones of the same kind and source that nothing else uses.
+the previous ones of the same kind and source that nothing else uses. Both start at frame 0
+(time 0 in a game engine's glTF). Split to Actions' actions are also recorded on the source
+(:func:`.ownership.record_split_actions`, name and id): a Segment again removes those that are
+no clip of it any more, Clear all of them (:func:`remove_split_actions`).
 """
 
 import json
