@@ -430,7 +430,8 @@ def _restore_preview(scene):
         was = None
     if PREVIEW_KEY in scene:
         del scene[PREVIEW_KEY]
-    if not isinstance(was, dict) or not all(isinstance(was.get(k), (int, bool)) for k in ("use", "start", "end", "frame")):
+    if not isinstance(was, dict) or not all(isinstance(was.get(k), (int, bool))
+                                            for k in ("use", "start", "end", "frame")):
         return                              # a setting edited into nonsense: the range stays
     _set_preview(scene, int(was["start"]), int(was["end"]))
     scene.use_preview_range = bool(was["use"])
