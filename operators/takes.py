@@ -125,6 +125,9 @@ def clear_lines(obj, action):
     lines.append(f"{n_tl} timeline markers, {n_pose} pose markers, {n_tracks} NLA tracks of ours")
     for act, _tag in made_actions(action, CLEARED_KINDS):
         lines.append(f"The cycle '{act.name}'")
+    clips = len(made_actions(action, ("clip",)))
+    if clips:
+        lines.append(f"{clips} clip actions of Split to Actions (any you renamed or use stay)")
     return lines
 
 
@@ -180,12 +183,15 @@ class BSSEG_OT_clear_segmentation(bpy.types.Operator):
         obj = context.active_object
         action, cycle = clear_target(obj)
         if cycle is not None:                   # the cycle plays: back to its source, then clear
-            from .clips import _object_slot
+            from .clips import _object_slot, _restore_preview
             compat.assign_action(obj, action, _object_slot(action))
+            _restore_preview(context.scene)     # as Back does: the preview range before Play Cycle
         removal = output.clear_output(obj, bpy.data, action=action)
         removed, left = remove_made_actions(action)
         text = (f"Removed {removal.markers} markers, {removal.pose_markers} pose markers, "
                 f"{removal.tracks} tracks")
+        if removal.split_actions:
+            text += f", {removal.split_actions} split actions"
         if removed:
             text += ", the cycle " + ", ".join(f"'{n}'" for n in removed)
         notes = removal.notes()

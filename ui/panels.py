@@ -12,6 +12,7 @@ import bpy
 from ..operators import clips as clip_ops, count as count_ops, edit, output, stored, takes
 from ..operators.job import running
 from ..operators.read_action import not_a_take
+from .properties import ignored_by_preset
 
 
 def output_jobs(obj):
@@ -34,6 +35,11 @@ def _active_action(context):
 def _fmt_cycle(frames, fps):
     """A cycle the way every part of the panel says it: seconds, then frames."""
     return f"{frames / fps:.2f} s ({frames:.0f} frames)" if frames else "no cycle"
+
+
+def cycle_label(frames, fps):
+    """``Cycle 1.75 s (210 frames)``, or ``No cycle``."""
+    return f"Cycle {_fmt_cycle(frames, fps)}" if frames else "No cycle"
 
 
 def _cycle_seconds(frames, fps):
@@ -150,12 +156,10 @@ class _BehaviorPanel:
         layout.prop(settings, "use_custom")
         col = layout.column()
         col.enabled = settings.use_custom
-        col.prop(settings, "analysis_fps")
-        col.prop(settings, "cut_penalty")
-        col.prop(settings, "neighbor_share")
-        col.prop(settings, "theta")
-        col.prop(settings, "alpha")
-        col.prop(settings, "beta")
+        for name in ("analysis_fps", "cut_penalty", "neighbor_share", "theta", "alpha", "beta"):
+            row = col.row()
+            row.active = not ignored_by_preset(settings.preset, name)     # greyed: this preset ignores it
+            row.prop(settings, name)
 
     def draw_results(self, context):
         layout = self.layout
@@ -208,7 +212,7 @@ class _BehaviorPanel:
                 col = layout.column(align=True)
                 col.label(text=f"Clip {i + 1}: {seg.get('behavior_name') or '-'}")
                 col.label(text=f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s")
-                col.label(text=f"Cycle {_fmt_cycle(seg.get('cycle_frames'), fps)}")
+                col.label(text=cycle_label(seg.get('cycle_frames'), fps))
                 if 0 <= i < len(clips) and clips[i].details:
                     col.label(text=clips[i].details)
         else:
@@ -245,11 +249,13 @@ class _BehaviorPanel:
         if len(lines) > MAX_STRING_LINES:
             col.label(text=f"... {len(lines) - MAX_STRING_LINES} more lines (Copy gives all)")
         col = box.column(align=True)
-        col.label(text="Each behaviour: its letters, its cycle")
+        for part in _wrap_words("Each behaviour, its key word (the groups of poses it repeats, in order) "
+                                "and its cycle:", width):
+            col.label(text=part)
         for beh in summary["behaviors"]:
-            words = ", ".join(beh.get("words") or ([beh["word"]] if beh.get("word") else [])) or "-"
-            col.label(text=f"{beh['name']}: {words}")
-            col.label(text=f"cycle {_fmt_cycle(beh.get('cycle_frames'), fps)}", icon='BLANK1')
+            words = ", ".join(beh.get("words") or ([beh["word"]] if beh.get("word") else []))
+            col.label(text=f"{beh['name']}: key word {words}" if words else f"{beh['name']}: no key word")
+            col.label(text=cycle_label(beh.get('cycle_frames'), fps), icon='BLANK1')
 
 
 
@@ -263,12 +269,8 @@ def draw_cycle(layout, action, tag, *, playing):
     secs = f" ({length / fps:.2f} s)" if fps else ""
     col.label(text=f"{tag.get('behavior', '?')}, clip {tag.get('clip', '?')}: {length} frames{secs}")
     if "loop_pose_deg" in tag:
-        col.label(text=f"Seam: pose {tag['loop_pose_deg']:.1f} deg, {tag['loop_velocity_deg']:.1f} deg/frame")
-    if tag.get("root_bone"):
-        col.label(text=f"Root: {tag.get('loop_root_cm', 0.0):.1f} cm, "
-                       f"{tag.get('loop_root_velocity_cm', 0.0):.1f} cm/frame")
-        how = "taken out" if tag.get("travel") == 'IN_PLACE' else "carried on"
-        col.label(text=f"Travel {tag.get('loop_travel_cm', 0.0):.0f} cm {how}")
+        for line in clip_ops.seam_lines(tag):
+            col.label(text=line)
     if playing:
         source = clip_ops.source_action(tag)
         box.operator("bsseg.play_cycle", text=f"Back to {source.name if source else tag.get('source', '?')}",

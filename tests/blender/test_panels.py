@@ -83,7 +83,7 @@ def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fr
     # the box first says what the letters and numbers are
     said = " ".join(labels[head:first])
     assert "Each letter is a group of alike poses" in said and "frames" in said, said
-    last = labels.index("Each behaviour: its letters, its cycle")
+    last = next(i for i, l in enumerate(labels) if l.startswith("Each behaviour, its key word"))
     lines = labels[first:last]
     assert "".join(lines) == summary["behavior_string"]
     assert len(lines) > 1 and all(re.fullmatch(r"(?:[A-Za-z]\d+)+", line) for line in lines)   # no run broken
@@ -91,9 +91,9 @@ def test_results_panel_shows_names_clip_list_and_the_string_on_run_boundaries(fr
     fps = summary["fps"]
     for beh in summary["behaviors"]:
         words = ", ".join(beh["words"])
-        k = labels.index(f"{beh['name']}: {words}")
+        k = labels.index(f"{beh['name']}: key word {words}")
         if beh["cycle_frames"]:          # the cycle says its unit, seconds first, as the clip list does
-            assert labels[k + 1] == f"cycle {beh['cycle_frames'] / fps:.2f} s ({beh['cycle_frames']:.0f} frames)"
+            assert labels[k + 1] == f"Cycle {beh['cycle_frames'] / fps:.2f} s ({beh['cycle_frames']:.0f} frames)"
     # the active clip's length and cycle under the list, with their units
     seg = summary["segments"][bpy.context.active_object.bs_segment_clip_index]
     assert f"Frames {seg['start']}-{seg['end']}, {(seg['end'] - seg['start'] + 1) / fps:.1f} s" in labels
@@ -184,11 +184,14 @@ def test_an_extracted_cycle_is_shown_with_its_seam_and_can_be_played(fresh, ext)
     assert bpy.ops.bsseg.extract_cycle(travel='CARRY') == {'FINISHED'}
     lay = _draw(ext, bpy.context, "draw_results")
     assert "bsseg.play_cycle" in lay.operators
-    assert any(re.fullmatch(r"Seam: pose \d+\.\d deg, \d+\.\d deg/frame", l) for l in lay.labels), lay.labels
-    assert any(re.fullmatch(r"Root: \d+\.\d cm, \d+\.\d cm/frame", l) for l in lay.labels), lay.labels
+    # what the loop closed (the source clip's mismatch, now gone), not a pop in the loop (issue 31)
+    assert any(re.fullmatch("Closed a \\d+\\.\\d\u00b0 pose gap at the loop", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch("and a \\d+\\.\\d\u00b0/frame speed gap", l) for l in lay.labels), lay.labels
+    assert any(re.fullmatch(r"Root: closed a \d+\.\d cm height gap", l) for l in lay.labels), lay.labels
+    assert not any("Seam" in l or " deg" in l for l in lay.labels), lay.labels
     assert any(re.fullmatch(r"Travel \d+ cm carried on", l) for l in lay.labels), lay.labels
     cycle = next(a for a in bpy.data.actions if "bs_segment_clip" in a)
     assert bpy.ops.bsseg.play_cycle(action=cycle.name) == {'FINISHED'}
     lay = _draw(ext, bpy.context, "draw_results")          # the cycle is active: its figures and the way back
     assert cycle.name in lay.labels and "bsseg.play_cycle" in lay.operators
-    assert any(l.startswith("Seam: pose") for l in lay.labels)
+    assert any(l.startswith("Closed a ") for l in lay.labels)
