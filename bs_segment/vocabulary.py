@@ -219,6 +219,14 @@ def embed_clips(clips, *, features, travel_weight=TRAVEL_WEIGHT, posture_weight=
     if any_travel:
         groups.append([p, p + 1])
         weights.append(float(travel_weight))
+        # speed (the file's length unit per second) and turn rate (radians per second) are in
+        # units of their own: each is put on its own scale before the block is whitened, so the
+        # floor that drops a direction that never varies does not depend on the file's unit
+        # (a take in metres and the same take in centimetres are one behaviour)
+        for c in (p, p + 1):
+            sd = np.nanstd(R[:, c])
+            if np.isfinite(sd) and sd > 0:
+                R[:, c] /= sd
     if any_root:
         q = width - 7
         have = ~np.isnan(R[:, q])

@@ -189,3 +189,56 @@ def test_names_follow_their_clips():
     # two groups claim L3: the larger overlap keeps it, the other is new
     names = voc.name_groups(keys, [0, 1, 1, 2, 2], {"a": "L3", "b": "L3", "c": "L3"}, used=())
     assert names == {1: "L3", 0: "L4", 2: "L5"}
+
+
+def _summaries(out):
+    """Every clip's summary of the library in ``out`` (as build_vocabulary reads them) and its seconds."""
+    from bs_segment.library import read_index
+    from bs_segment.library.behaviors import _summaries as read_summaries
+    entries = read_index(out / "index.jsonl")
+    clips, sizes, features = [], [], None
+    for take in sorted(entries):
+        block = read_summaries(str(out), entries[take])
+        features = block["features"]
+        for c, e in zip(block["clips"], entries[take]["clips"]):
+            clips.append({"rows": voc.rows_array(c["rows"]), "travel": block["travel"],
+                          "root": voc.rows_array(c["root"]) if c.get("root") else None})
+            sizes.append(e["seconds"])
+    return clips, features, np.array(sizes)
+
+
+CMU = ROOT.parent / "shared" / "data" / "cmu86"
+
+
+@pytest.fixture(scope="module")
+def cmu_library(tmp_path_factory):
+    """The core's library of CMU subject 86's four takes (their roots walk, turn and jump)."""
+    import os as _os
+    cmu = Path(_os.environ["BSSEG_SHARED"]) / "data" / "cmu86" if _os.environ.get("BSSEG_SHARED") else CMU
+    if not (cmu / "86.asf").is_file() or len(list(cmu.glob("86_*.amc"))) < 2:
+        pytest.skip(f"CMU data not found at {cmu} (set BSSEG_SHARED to the shared/ folder)")
+    out = tmp_path_factory.mktemp("cmu") / "out"
+    r = bs("library", cmu, "--out", out, "--quiet")
+    assert r.returncode == 0, r.stderr
+    return out
+
+
+@pytest.mark.parametrize("scale", [0.0254 * 100 / 45, 100.0])
+def test_the_groups_do_not_depend_on_the_files_length_unit(cmu_library, scale):
+    """The same takes in another length unit (the root's travel and place times ``scale``: the
+    Blender path's actions are in metres, 0.0564 of CMU's unit) embed at the same distances and
+    group the same (an unscaled speed beside the turn rate fell under the whitening's floor)."""
+    clips, features, sizes = _summaries(cmu_library)
+    assert all(c["travel"] and c["root"] is not None for c in clips)
+    p = len(features)
+    other = []
+    for c in clips:
+        rows, root = c["rows"].copy(), c["root"].copy()
+        rows[:, p] *= scale                     # speed over the floor (length unit per second)
+        root[:, :3] *= scale                    # the root's place
+        other.append(dict(c, rows=rows, root=root))
+    E, F = voc.embed_clips(clips, features=features), voc.embed_clips(other, features=features)
+    D = np.sqrt(((E[:, None] - E[None]) ** 2).sum(-1))
+    G = np.sqrt(((F[:, None] - F[None]) ** 2).sum(-1))
+    assert np.abs(D - G).max() < 1e-4 * D.max()
+    assert voc.library_groups(E, sizes) == voc.library_groups(F, sizes)
