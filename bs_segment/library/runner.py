@@ -14,6 +14,7 @@ from ..report import json_text
 from .behaviors import build_vocabulary, previous_names, write_vocabulary
 from .cluster import DaskClient, run_dask
 from .folder import check_out_folder, make_folders
+from .keys import match_takes
 from .index import (INDEX_NAME, could_keep, entry_from_report, failed_entry, plain, previous_outcome, read_index,
                     report_name, settings_key, write_index)
 from .lock import lock as _lock, unlock as _unlock
@@ -170,6 +171,18 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
     inputs = Inputs([t.path for t in takes] + sorted({t.asf for t in takes if t.asf}))
     asf_hashes = {}
 
+    def asf_hash(take):
+        if not take.asf:
+            return None
+        if take.asf not in asf_hashes:
+            asf_hashes[take.asf] = file_sha256(take.asf)
+        return asf_hashes[take.asf]
+
+    # a take found under another path than its earlier line's is that line's take (keys)
+    takes, dropped, hashes = match_takes(takes, previous, asf_hash)
+    for key in dropped:
+        entries.pop(key, None)
+
     def flush(force=False):
         """Rewrite the index and the clip table; one that cannot be written (a full disk) is said at
         the end, and the run goes on (the index on disk stays the last whole one)."""
@@ -198,18 +211,15 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
                 entry = previous.get(take.rel)
                 try:
                     library["size"] = check_regular(take.path).st_size
-                    if take.asf:
-                        if take.asf not in asf_hashes:
-                            asf_hashes[take.asf] = file_sha256(take.asf)
-                        library["asf_sha256"] = asf_hashes[take.asf]
+                    library["asf_sha256"] = asf_hash(take)
                     if could_keep(entry, take, library, out, outputs):
-                        library["sha256"] = file_sha256(take.path)
+                        library["sha256"] = hashes.get(take.path) or file_sha256(take.path)
                 except BSSegmentError as exc:
                     fail(take, library, one_line(exc))
                     continue
                 done = previous_outcome(entry, take, library, out, retry_failed, outputs)
                 if done is not None:
-                    entries[take.rel] = done
+                    entries[take.rel] = done = dict(done, path=take.path, asf=take.asf)
                     result.skipped.append(take.rel)
                     if done["status"] != "ok":
                         result.failed.append((take.rel, done["error"]))
