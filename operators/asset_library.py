@@ -3,37 +3,32 @@
 
 Once every take is segmented and the library behaviours are grouped, every segmented take is
 imported again (as the library command imported it) and each of its clips becomes an Action
-asset holding only its frames (keys inside the clip, the clip's ends evaluated; its frame
-range the clip's), in the catalogue of its library behaviour, named by its kind
-(``<skeleton>/Walk L7``, or ``<skeleton>/L7`` without one), tagged with its take, its seconds,
-its cycle and its kind. They are saved in ``DIR/ASSETS_NAME`` beside the
-catalogue file ``blender_assets.cats.txt``, so ``DIR`` added under *Preferences › File Paths
-› Asset Libraries* shows them in the Asset Browser, one catalogue per behaviour. Catalogue
-ids are derived from the skeleton and the behaviour's name, so a rerun keeps them, and knows
-them from the catalogues a user added in that file (kept as they were).
+asset holding only its frames (keys inside the clip, the clip's ends evaluated), its frame
+range stored on the action (``use_frame_range``: it plays its frames, the take's numbers),
+in the catalogue of its library behaviour, tagged with its take, its seconds, its cycle and
+its kind. Names, layout and catalogues: :mod:`.asset_catalogs`. ``DIR/assets`` added under
+*Preferences › File Paths › Asset Libraries* shows them in the Asset Browser; the Use Clip
+operator (:mod:`.library_clip`) puts one on a rig.
+
+A rerun whose clips, catalogues' ids and settings are the last run's (its fingerprint) and
+whose asset file is the one it wrote (size and time) leaves the file as it is; the catalogue
+file is written only when its text changes.
 """
 
 import csv
+import json
 import os
-import uuid
 
 from ..bs_segment import output_files
+from ..bs_segment.errors import BSSegmentError
 from ..bs_segment.library import read_index
 from ..bs_segment.library.behaviors import BEHAVIORS_NAME, library_title
 from . import compat
+from .asset_catalogs import (ASSETS_FOLDER, ASSETS_NAME, CATALOG_NAME, STATE_NAME, asset_name, catalog_id,
+                             catalog_lines, catalog_text, fingerprint, read_state, skeleton_titles, take_titles)
 
-__all__ = ["ASSETS_NAME", "CATALOG_NAME", "catalog_id", "check_asset_outputs", "write_asset_library"]
-
-#: The asset library's .blend inside the output folder.
-ASSETS_NAME = "library_assets.blend"
-#: Blender's catalogue definition file, beside it.
-CATALOG_NAME = "blender_assets.cats.txt"
-_NAMESPACE = uuid.UUID("1b0e7c52-5a3c-4a4e-9d0c-6f2f8e3b9a10")
-
-
-def catalog_id(skeleton, name):
-    """The catalogue UUID of library behaviour ``name`` of ``skeleton`` (stable across runs)."""
-    return str(uuid.uuid5(_NAMESPACE, f"{skeleton}/{name}"))
+__all__ = ["ASSETS_FOLDER", "ASSETS_NAME", "CATALOG_NAME", "catalog_id", "check_asset_outputs", "asset_specs",
+           "write_asset_library"]
 
 
 def _rows(path):
@@ -41,90 +36,158 @@ def _rows(path):
         return list(csv.DictReader(fh))
 
 
-def _ours(line):
-    """Whether a catalogue line is one this module writes: its id is derived from its skeleton and
-    library behaviour, the last word of its name (``Walk L3`` or ``L3``: the kind may change, the id
-    does not)."""
-    uid, _, rest = line.partition(":")
-    path = rest.partition(":")[0]
-    skeleton, _, name = path.rpartition("/")
-    label = name.rsplit(" ", 1)[-1]
-    return bool(skeleton) and uid.strip() in (catalog_id(skeleton, label), catalog_id(skeleton, name))
-
-
-def _users_catalogs(path):
-    """The catalogue lines of ``path`` that are not ours (a user's, added in the Asset Browser, which
-    writes this file once the folder is an asset library), in their order; [] for no file."""
-    from ..bs_segment.errors import BSSegmentError, MotionFileError
-    from ..bs_segment.io._text import read_lines
+def _read_text(path, label):
+    """The text of ``path`` ('' when there is none); a file that does not read is refused (its
+    catalogues would be lost)."""
+    from ..bs_segment.errors import MotionFileError
+    from ..bs_segment.io._text import read_file
     try:
-        lines = read_lines(path)
+        return read_file(path, lambda fh: fh.read()).decode("utf-8")
     except MotionFileError as exc:
         if exc.reason in ("no such file", "empty file"):
-            return []
-        raise BSSegmentError(f"asset catalogues {exc}: it is not replaced (the user's catalogues would be lost)") \
-            from None
-    return [text.strip() for _n, text in lines
-            if text.strip() and not text.lstrip().startswith("#") and not text.startswith("VERSION")
-            and not _ours(text)]
+            return ""
+        raise BSSegmentError(f"{label} {exc}: it is not replaced (the user's catalogues would be lost)") from None
+    except UnicodeDecodeError:
+        raise BSSegmentError(f"{label} {path}: not UTF-8: it is not replaced (the user's catalogues would be "
+                             "lost)") from None
 
 
-def _catalog_text(behaviors, kept=()):
-    lines = ["# This is an Asset Catalog Definition file for Blender.", "#",
-             "# Written by Behavior String: one catalogue per library behaviour; the other lines",
-             "# (catalogues added in the Asset Browser) are kept as they were.", "", "VERSION 1", "", *kept]
-    for b in behaviors:
-        path = f"{b['skeleton']}/{library_title(b)}"
-        lines.append(f"{catalog_id(b['skeleton'], b['library_behavior'])}:{path}:{path.replace('/', '-')}")
-    return "\n".join(lines) + "\n"
+def _paths(out_dir):
+    folder = os.path.join(out_dir, ASSETS_FOLDER)
+    return folder, os.path.join(folder, ASSETS_NAME), os.path.join(folder, CATALOG_NAME)
 
 
 def check_asset_outputs(out_dir, rels, inputs=()):
-    """Before any work: the asset library's two files may be written in ``out_dir`` (no link, folder,
-    FIFO; the user's catalogues readable), and no take's .blend is the asset file (``rels``: the
-    takes' .blend names). Raises BSSegmentError (one line)."""
-    from ..bs_segment.errors import BSSegmentError
-    if ASSETS_NAME in rels:
-        raise BSSegmentError(f"a take's .blend would be {ASSETS_NAME}, the asset library's name: rename the take")
-    if not os.path.isdir(out_dir):
-        return                          # made by the run: nothing in it yet
-    for name, label in ((CATALOG_NAME, "asset catalogues"), (ASSETS_NAME, "asset library")):
-        path = os.path.join(out_dir, name)
+    """Before any work: the asset library's files may be written in ``out_dir`` (no link, folder,
+    FIFO; the user's catalogues readable). Raises BSSegmentError (one line)."""
+    del rels            # the takes' .blend files live in DIR/takes: none can be the asset file
+    folder, assets, cats = _paths(out_dir)
+    if os.path.islink(folder) or (os.path.lexists(folder) and not os.path.isdir(folder)):
+        raise BSSegmentError(f"asset folder {folder} is not a folder of the library's: refusing to write there")
+    for path, label in ((cats, "asset catalogues"), (assets, "asset library"),
+                        (os.path.join(out_dir, CATALOG_NAME), "asset catalogues")):
         if os.path.islink(path):
             raise BSSegmentError(f"{label} {path} is a symlink (to {os.readlink(path)}): refusing to write "
                                  f"through a link in {out_dir}")
-        output_files.check_output(path, inputs=inputs, label=label, probe=False, within=out_dir)
-    _users_catalogs(os.path.join(out_dir, CATALOG_NAME))
+        if os.path.isdir(os.path.dirname(path)):
+            output_files.check_output(path, inputs=inputs, label=label, probe=False, within=out_dir)
+    _read_text(cats, "asset catalogues")
+    _read_text(os.path.join(out_dir, CATALOG_NAME), "asset catalogues")
 
 
-def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=None):
-    """Build and save the asset library of the segmented library in ``out_dir``.
+def _report(out_dir, entry):
+    try:
+        with open(os.path.join(out_dir, entry["report"]), encoding="utf-8") as fh:
+            return json.load(fh)
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
 
-    ``import_take(task)`` imports one take into the open (empty) file and returns its armature;
-    ``save_copy(path)`` saves the open file there by the output rule. Returns ``(clips,
-    behaviours)`` written. A take that no longer imports is left out (named on ``progress``).
-    """
-    from .clips import _clip_keys, _set_keys
-    from ..bs_segment.library.worker import Task
 
-    kept = _users_catalogs(os.path.join(out_dir, CATALOG_NAME))
+def asset_specs(out_dir):
+    """``(specs, behaviors, skeletons)``: one dict per clip asset (what the asset file holds: its
+    take, frames, name, catalogue, description and tags), the ``behaviors.csv`` rows and the
+    skeletons' titles. No Blender data."""
     entries = read_index(os.path.join(out_dir, "index.jsonl"))
     clips = _rows(os.path.join(out_dir, "clips.csv"))
     behaviors = _rows(os.path.join(out_dir, BEHAVIORS_NAME))
     skeleton = {b["library_behavior"]: b["skeleton"] for b in behaviors}
     title = {b["library_behavior"]: library_title(b) for b in behaviors}
-    kind_of = {b["library_behavior"]: b.get("kind") or "none" for b in behaviors}
-    by_take = {}
+    group_kind = {b["library_behavior"]: b.get("kind") or "none" for b in behaviors}
+    reports = {k: _report(out_dir, e) for k, e in entries.items() if e.get("status") == "ok"}
+    joints = {}
+    for rep in reports.values():
+        block = rep.get("vocabulary") or {}
+        if block.get("skeleton"):
+            joints.setdefault(block["skeleton"], len(block.get("features") or ()) // 3)
+    skeletons = skeleton_titles(entries, behaviors, joints)
+    takes = take_titles(sorted({row["take"] for row in clips if row["take"] in reports}))
+    specs = []
     for row in clips:
-        if row.get("library_behavior"):
-            by_take.setdefault(row["take"], []).append(row)
+        name, take = row.get("library_behavior"), row["take"]
+        e = entries.get(take)
+        if not name or name not in skeleton or e is None or take not in reports:
+            continue
+        segs = reports[take].get("segments") or []
+        k = int(row["clip"])
+        kind = segs[k].get("kind") if k < len(segs) and isinstance(segs[k], dict) else None
+        start, end = int(row["start"]), int(row["end"])
+        cycle = row.get("cycle_seconds")
+        specs.append({
+            "take": take, "path": e["path"], "asf": e.get("asf"), "preset": e["preset"], "sha256": e.get("sha256"),
+            "asf_sha256": e.get("asf_sha256"), "start": start, "end": end,
+            "name": asset_name(takes[take], k, kind),
+            "catalog": catalog_id(skeleton[name], name),
+            "description": (f"{title[name]}: clip {k} of {take}, frames {start}-{end}, {row['seconds']} s"
+                            + (f", cycle {cycle} s" if cycle else "")),
+            "tags": [f"take:{take}", f"seconds:{float(row['seconds']):.1f}",
+                     f"cycle:{float(cycle):.2f}" if cycle else "cycle:none", f"behavior:{name}",
+                     f"kind:{group_kind[name]}", f"clip kind:{kind or 'none'}"]})
+    return specs, behaviors, skeletons
+
+
+def _unchanged(state, assets, digest):
+    """Whether the asset file is the one the last run wrote for the same fingerprint."""
+    try:
+        st = os.stat(assets)
+    except OSError:
+        return False
+    return (state.get("fingerprint") == digest and state.get("size") == st.st_size
+            and state.get("mtime_ns") == st.st_mtime_ns)
+
+
+def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, settings=None, progress=None):
+    """Build and save the asset library of the segmented library in ``out_dir/assets``.
+
+    ``import_take(task)`` imports one take into the open (empty) file and returns its armature;
+    ``save_copy(path)`` saves the open file there by the output rule; ``settings``: what else
+    decides the file (the importer's options). Returns ``(clips, behaviours, written)``,
+    ``written`` False when the asset file was left as it was. A take that no longer imports is
+    left out (named on ``progress``).
+    """
+    from ..bs_segment import __version__
+    from ..bs_segment.library.folder import make_folders
+
+    folder, assets, cats = _paths(out_dir)
+    state = read_state(out_dir)
+    old_cats = os.path.join(out_dir, CATALOG_NAME)        # before the asset folder (an earlier version)
+    cats_now = _read_text(cats, "asset catalogues")
+    lines = catalog_lines(cats_now or _read_text(old_cats, "asset catalogues"))
+    specs, behaviors, skeletons = asset_specs(out_dir)
+    text, written = catalog_text(behaviors, skeletons, lines, state.get("catalogs") or {})
+    digest = fingerprint(specs, dict(settings or {}, version=__version__, blender=bpy.app.version_string))
+    make_folders(cats, out_dir)
+    if text != cats_now:
+        output_files.write_text(cats, text, inputs=inputs, label="asset catalogues", within=out_dir)
+    made = len(specs)
+    fresh = not _unchanged(state, assets, digest)
+    if fresh:
+        made = _build(bpy, specs, import_take, progress)
+        save_copy(assets)
+        bpy.ops.wm.read_homefile(use_empty=True)
+    st = os.stat(assets)
+    state = {"fingerprint": digest, "size": st.st_size, "mtime_ns": st.st_mtime_ns, "catalogs": written,
+             "clips": made}
+    output_files.write_text(os.path.join(out_dir, STATE_NAME), json.dumps(state, indent=1, sort_keys=True) + "\n",
+                            inputs=inputs, label="asset library record", within=out_dir)
+    for old in (os.path.join(out_dir, ASSETS_NAME), old_cats):    # an earlier version's layout: ours, moved
+        if os.path.isfile(old) and not os.path.islink(old):
+            os.remove(old)
+    return state.get("clips", made), len(behaviors), fresh
+
+
+def _build(bpy, specs, import_take, progress):
+    """The clip actions of ``specs`` in the open (emptied) file; returns how many were made."""
+    from .clips import _clip_keys, _set_keys
+    from ..bs_segment.library.worker import Task
+
     made = 0
     bpy.ops.wm.read_homefile(use_empty=True)
+    by_take = {}
+    for s in specs:
+        by_take.setdefault(s["take"], []).append(s)
     for take in sorted(by_take):
-        e = entries.get(take)
-        if e is None or e.get("status") != "ok":
-            continue
-        task = Task(path=e["path"], rel=take, asf=e.get("asf"), fps=None, preset=e["preset"], overrides={})
+        first = by_take[take][0]
+        task = Task(path=first["path"], rel=take, asf=first["asf"], fps=None, preset=first["preset"], overrides={})
         before = {"objects": set(bpy.data.objects), "actions": set(bpy.data.actions),
                   "armatures": set(bpy.data.armatures)}
         try:
@@ -135,11 +198,9 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
             continue
         source = obj.animation_data.action if obj.animation_data else None
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
-        stem = os.path.splitext(take)[0]
-        for row in by_take[take]:
-            start, end = int(row["start"]), int(row["end"])
-            name = row["library_behavior"]
-            action, _slot, new_curves = compat.new_action_for(obj.name, f"{stem} clip {row['clip']} {title[name]}")
+        for s in by_take[take]:
+            start, end = s["start"], s["end"]
+            action, _slot, new_curves = compat.new_action_for(obj.name, s["name"])
             for fc in fcurves:
                 dst = compat.new_fcurve(new_curves, fc.data_path, fc.array_index, fc.group.name if fc.group else "")
                 dst.extrapolation = fc.extrapolation
@@ -150,12 +211,9 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
             action.use_fake_user = True
             action.asset_mark()
             data = action.asset_data
-            data.catalog_id = catalog_id(skeleton[name], name)
-            data.description = (f"{title[name]}: clip {row['clip']} of {take}, frames {start}-{end}, {row['seconds']} s"
-                                + (f", cycle {row['cycle_seconds']} s" if row.get("cycle_seconds") else ""))
-            for tag in (f"take:{take}", f"seconds:{float(row['seconds']):.1f}",
-                        f"cycle:{float(row['cycle_seconds']):.2f}" if row.get("cycle_seconds") else "cycle:none",
-                        f"behavior:{name}", f"kind:{kind_of[name]}"):
+            data.catalog_id = s["catalog"]
+            data.description = s["description"]
+            for tag in s["tags"]:
                 data.tags.new(tag, skip_if_exists=True)
             made += 1
         # only the clip actions stay: the imported rig, its data and its action go
@@ -164,8 +222,4 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, progress=N
                 getattr(bpy.data, kind).remove(block)
         if source is not None and source not in before["actions"]:
             bpy.data.actions.remove(source)
-    output_files.write_text(os.path.join(out_dir, CATALOG_NAME), _catalog_text(behaviors, kept), inputs=inputs,
-                            label="asset catalogues", within=out_dir)
-    save_copy(os.path.join(out_dir, ASSETS_NAME))
-    bpy.ops.wm.read_homefile(use_empty=True)
-    return made, len(behaviors)
+    return made

@@ -5,8 +5,9 @@ One Blender process serves every take: for each ``.amc`` (its ``.asf`` beside it
 ``--asf``) or ``.bvh`` file it starts from an empty file, imports the take with the
 extension's Acclaim importer (:mod:`.import_acclaim`) or Blender's own BVH importer, segments
 the armature through the Segment operator's code path (:func:`.pipeline.segment_object`:
-markers, NLA tracks, stored results) and saves ``DIR/<take>.blend`` (through a temporary
-file and a rename), unless ``--no-blend``. The reports, ``index.jsonl``, ``clips.csv``,
+markers, NLA tracks, stored results) and saves ``DIR/takes/<take>.blend`` (through a temporary
+file and a rename), unless ``--no-blend``; ``--assets`` adds the asset library in ``DIR/assets``
+(:mod:`.asset_library`). The reports, ``index.jsonl``, ``clips.csv``,
 resume, failure and Ctrl-C rules are the core's library command's
 (:func:`bs_segment.library.run_library`), which this module hands a runner that works in
 this process, one take after another; each report holds its clips' summaries, so the library
@@ -36,18 +37,39 @@ def add_arguments(p):
     g.add_argument("--library", nargs="+", default=None, metavar="SRC",
                    help="segment every .amc/.bvh take under these files or folders (recursive)")
     g.add_argument("--out", default=None, metavar="DIR",
-                   help="with --library: a .blend and a report per take (the sources' tree), index.jsonl, clips.csv")
+                   help="with --library: a report per take (the sources' tree), its .blend under DIR/takes, index.jsonl, "
+                        "clips.csv")
     g.add_argument("--no-blend", action="store_true", help="with --library: write the reports only, no .blend files")
     g.add_argument("--retry-failed", action="store_true", help="with --library: try takes that failed before again")
     g.add_argument("--assets", action="store_true",
-                   help="with --library: also write DIR/library_assets.blend, an asset library: every clip an "
-                        "Action asset in the catalogue of its library behaviour (add DIR under Preferences > File "
-                        "Paths > Asset Libraries)")
+                   help="with --library: also write DIR/assets/library_assets.blend, an asset library: every clip an "
+                        "Action asset in the catalogue of its library behaviour (add DIR/assets under Preferences > "
+                        "File Paths > Asset Libraries)")
+
+
+#: The folder of the per-take .blend files inside the output folder (beside the asset folder,
+#: never in it: Blender's asset indexer would open every one).
+TAKES_FOLDER = "takes"
 
 
 def blend_name(rel):
-    """The .blend of take ``rel`` inside the output folder (``sub/86_01.amc`` -> ``sub/86_01.blend``)."""
-    return os.path.splitext(rel)[0] + ".blend"
+    """The .blend of take ``rel`` inside the output folder (``sub/86_01.amc`` -> ``takes/sub/86_01.blend``)."""
+    return TAKES_FOLDER + "/" + os.path.splitext(rel)[0] + ".blend"
+
+
+def _move_old_blends(out_dir):
+    """An earlier version saved a take's .blend beside its report (``sub/86_01.blend``): it moves
+    to ``takes/`` (the file is the library's own, named by its index line), so the take is not
+    imported and segmented again."""
+    from ..bs_segment.library import read_index
+    for key, e in read_index(os.path.join(out_dir, "index.jsonl")).items():
+        old = os.path.splitext(key)[0] + ".blend"
+        if old not in (e.get("outputs") or ()):
+            continue
+        src, dst = os.path.join(out_dir, old), os.path.join(out_dir, blend_name(key))
+        if os.path.isfile(src) and not os.path.islink(src) and not os.path.lexists(dst):
+            make_folders(dst, out_dir)
+            os.replace(src, dst)
 
 
 def _import_take(bpy, task, args):
@@ -140,7 +162,7 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
         report = dict(_py(outcome.report))
         report["source"] = task.rel
         report["library"] = dict(task.library)
-        report["vocabulary"] = clip_summaries(outcome.motion, outcome.result.segments)
+        report["vocabulary"] = file_summaries(task, outcome, args)
         if not args.no_blend:
             _save_copy(bpy, os.path.join(out_dir, blend_name(task.rel)), out_dir, inputs)
         return "ok", report
@@ -152,6 +174,39 @@ def _segment_take(bpy, task, args, out_dir, params, inputs=()):
         return "failed", one_line(exc)
     finally:
         bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def file_summaries(task, outcome, args):
+    """The clip summaries of a take as the core's library command makes them: from the file as
+    the core reads it (its units, its joints' axes), the clips the Blender run cut.
+
+    The imported action's channels are the file's motion in Blender's terms: the root in metres
+    (times the import scale), each bone's rotation in its rest frame (``K^-1 M K``: the same
+    angle, its axis turned, so rotation-vector components change sign or mix). The library's
+    vocabulary is of the takes, whichever reader segmented them: one vocabulary for both paths.
+    The action's rows are the file's every ``--import-step``-th frame; a take whose rows do not
+    match the file's (an importer that dropped frames) is summarised from the action.
+    """
+    from types import SimpleNamespace
+
+    from ..bs_segment.io import read_motion
+    from .import_acclaim import find_asf_for
+
+    segments = outcome.result.segments
+    amc = task.path.lower().endswith(".amc")
+    step = int(args.import_step) if amc else 1
+    try:
+        motion = read_motion(task.path, asf=(task.asf or find_asf_for(task.path)) if amc else None)
+    except BSSegmentError:
+        return clip_summaries(outcome.motion, segments)
+    if -(-motion.n_frames // step) != outcome.motion.n_frames:
+        return clip_summaries(outcome.motion, segments)
+    rows = [SimpleNamespace(start=int(s.start) * step, end=min(motion.n_frames - 1, int(s.end) * step + step - 1))
+            for s in segments]
+    block = clip_summaries(motion, rows)
+    for clip, s in zip(block["clips"], segments):       # the report's rows are the action's
+        clip["start"], clip["end"] = int(s.start), int(s.end)
+    return block
 
 
 def run(args, out, err, params):
@@ -169,6 +224,11 @@ def run(args, out, err, params):
     out_dir = os.path.abspath(args.out)
     if args.assets:
         _check_assets(args, out_dir)
+    if os.path.isdir(out_dir) and not args.no_blend:
+        try:
+            _move_old_blends(out_dir)
+        except (BSSegmentError, OSError) as exc:
+            raise BadInput(f"--out {out_dir}: {' '.join(str(exc).split())}") from exc
     core_params = {"preset": preset, **params}
 
     def runner(tasks, on_result, check):
@@ -195,7 +255,7 @@ def run(args, out, err, params):
         print(f"bs_segment: error: {res.unwritten}: the reports written are in --out; run again once there is room",
               file=err)
     if args.assets and not res.interrupted and not res.unwritten:
-        _assets(bpy, args, out_dir, out, err)
+        _assets(bpy, args, out_dir, out, err, settings)
     if res.interrupted:
         print("bs_segment: error: interrupted: finished takes are in the index; run again to go on", file=err)
     return res.exit_status
@@ -214,22 +274,22 @@ def _check_assets(args, out_dir):
         raise BadInput(str(exc)) from exc
 
 
-def _assets(bpy, args, out_dir, out, err):
+def _assets(bpy, args, out_dir, out, err, settings):
     """The asset library of the segmented library (:mod:`.asset_library`)."""
-    from .asset_library import ASSETS_NAME, write_asset_library
+    from .asset_library import ASSETS_FOLDER, ASSETS_NAME, write_asset_library
     from .batch import BadInput
     from ..bs_segment.library import read_index
 
     entries = read_index(os.path.join(out_dir, "index.jsonl"))
-    if any(blend_name(rel) == ASSETS_NAME for rel in entries):
-        raise BadInput(f"a take's .blend would be {ASSETS_NAME}, the asset library's name: rename the take")
     inputs = output_files.Inputs([e["path"] for e in entries.values()] +
                                  sorted({e["asf"] for e in entries.values() if e.get("asf")}))
     try:
-        clips, behaviors = write_asset_library(
+        clips, behaviors, fresh = write_asset_library(
             bpy, out_dir, lambda task: _import_take(bpy, task, args),
-            lambda path: _save_copy(bpy, path, out_dir, inputs), inputs, progress=err)
-    except BSSegmentError as exc:
-        raise BadInput(str(exc)) from exc
-    print(f"asset library {os.path.join(out_dir, ASSETS_NAME)}: {clips} clip actions in {behaviors} catalogues",
-          file=out)
+            lambda path: _save_copy(bpy, path, out_dir, inputs), inputs, settings=settings, progress=err)
+    except (BSSegmentError, OSError) as exc:
+        raise BadInput(" ".join(str(exc).split())) from exc
+    folder = os.path.join(out_dir, ASSETS_FOLDER)
+    print(f"asset library {os.path.join(folder, ASSETS_NAME)}: {clips} clip actions in {behaviors} catalogues"
+          + ("" if fresh else " (unchanged: not rewritten)")
+          + f"; add {folder} under Preferences > File Paths > Asset Libraries", file=out)

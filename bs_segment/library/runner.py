@@ -220,6 +220,8 @@ def _run(takes, out, cluster, *, fps, preset, overrides, params, jobs, max_memor
                 done = previous_outcome(entry, take, library, out, retry_failed, outputs)
                 if done is not None:
                     entries[take.rel] = done = dict(done, path=take.path, asf=take.asf)
+                    if outputs and "outputs" in done:
+                        done["outputs"] = outputs(take.rel)
                     result.skipped.append(take.rel)
                     if done["status"] != "ok":
                         result.failed.append((take.rel, done["error"]))

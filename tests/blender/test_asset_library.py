@@ -1,5 +1,7 @@
 """``--library SRC --out DIR --assets``: one asset-library .blend of every clip as an Action asset
-(its frames only), one catalogue per library behaviour, tags for take, seconds and cycle."""
+(its frames only, its frame range stored), one catalogue per library behaviour, tags for take,
+seconds and cycle, in DIR/assets (nothing else there); names that do not change with the clip's
+group; catalogues the user renamed kept; a rerun that changes nothing leaves the file as it was."""
 
 import csv
 import json
@@ -32,6 +34,8 @@ for a in bpy.data.actions:
                 "catalog": a.asset_data.catalog_id if a.asset_data else None,
                 "tags": sorted(t.name for t in a.asset_data.tags) if a.asset_data else [],
                 "range": [a.frame_range[0], a.frame_range[1]], "keys": [min(xs), max(xs)] if xs else None,
+                "own_range": [a.use_frame_range, a.frame_start, a.frame_end],
+                "description": a.asset_data.description if a.asset_data else None,
                 "curves": len(curves(a))})
 print("PROBE" + json.dumps({"actions": out, "objects": len(bpy.data.objects)}))
 """
@@ -43,46 +47,112 @@ def _run(args, tmp_path):
                           env=env, cwd=str(tmp_path), timeout=900)
 
 
-def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, tmp_path):
-    src = tmp_path / "src"
+def _catalogues(out):
+    cats = {}
+    for line in (out / "assets" / "blender_assets.cats.txt").read_text().splitlines():
+        if line and not line.startswith("#") and not line.startswith("VERSION"):
+            uid, path, _simple = line.split(":")
+            cats[uid] = path
+    return cats
+
+
+def _probe(path):
+    p = subprocess.run([sys.executable, "-c", PROBE, str(path)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    return json.loads(next(x for x in p.stdout.splitlines() if x.startswith("PROBE"))[5:])
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory):
+    src = tmp_path_factory.mktemp("assets") / "src"
     src.mkdir()
     (src / "91.asf").write_text(acclaim_skeleton_text())      # takes of known motion: a walk, arms waving
     for k, parts in enumerate(([("walk", 8.0), ("arms", 8.0)], [("arms", 8.0), ("walk", 8.0)]), start=1):
         write_acclaim(make_moves_take(parts)[0], src / f"91_{k:02d}.amc")
+    return src
+
+
+def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, source, tmp_path):
     out = tmp_path / "out"
-    r = _run(["--library", src, "--out", out, "--no-blend", "--assets"], tmp_path)
+    r = _run(["--library", source, "--out", out, "--no-blend", "--assets"], tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "asset library" in r.stdout and "Traceback" not in r.stderr
+    assert f"add {out / 'assets'} under Preferences" in r.stdout
+    # the asset library folder holds the asset file and the catalogues only
+    assert sorted(p.name for p in (out / "assets").iterdir()) == ["blender_assets.cats.txt", "library_assets.blend"]
     clips = list(csv.DictReader((out / "clips.csv").open()))
     behaviors = list(csv.DictReader((out / "behaviors.csv").open()))
     assert clips and all(c["library_behavior"] for c in clips)
-    # the catalogue file: one catalogue per library behaviour, path <skeleton>/<kind and name> (Walk L3, or L3)
-    cats = {}
-    for line in (out / "blender_assets.cats.txt").read_text().splitlines():
-        if line and not line.startswith("#") and not line.startswith("VERSION"):
-            uid, path, _simple = line.split(":")
-            cats[uid] = path
-    assert sorted(cats.values()) == sorted(f"{b['skeleton']}/{library_title(b)}" for b in behaviors)
+    # one catalogue per library behaviour, under the skeleton named by its file and joints
+    cats = _catalogues(out)
+    rep = json.loads((out / "91_01.amc.json").read_text())
+    skeleton = f"91 ({len(rep['vocabulary']['features']) // 3} joints)"
+    assert sorted(cats.values()) == sorted(f"{skeleton}/{library_title(b)}" for b in behaviors)
     title = {b["library_behavior"]: library_title(b) for b in behaviors}
     assert sorted(t.split()[0] for t in title.values()) == ["Arms", "Walk"]      # named by kind
-    p = subprocess.run([sys.executable, "-c", PROBE, str(out / "library_assets.blend")], capture_output=True,
-                       text=True, timeout=300)
-    assert p.returncode == 0, p.stderr
-    saved = json.loads(next(x for x in p.stdout.splitlines() if x.startswith("PROBE"))[5:])
+    saved = _probe(out / "assets" / "library_assets.blend")
     assert saved["objects"] == 0     # only the clips' actions: no rig, no source action
     actions = saved["actions"]
     assert len(actions) == len(clips)
     by_name = {a["name"]: a for a in actions}
     for c in clips:
-        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {title[c['library_behavior']]}"]
+        take = json.loads((out / (c["take"] + ".json")).read_text())
+        kind = take["segments"][int(c["clip"])]["kind"]
+        # the take, the clip and the clip's own kind: no group label
+        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} · {kind.capitalize()}"]
         start, end = int(c["start"]), int(c["end"])
         assert a["asset"] and cats[a["catalog"]].endswith("/" + title[c["library_behavior"]])
-        kind = next(b["kind"] for b in behaviors if b["library_behavior"] == c["library_behavior"])
-        assert f"kind:{kind or 'none'}" in a["tags"]
-        assert a["range"] == [start, end]
+        group_kind = next(b["kind"] for b in behaviors if b["library_behavior"] == c["library_behavior"])
+        assert f"kind:{group_kind or 'none'}" in a["tags"] and f"clip kind:{kind}" in a["tags"]
+        assert a["range"] == [start, end] and a["own_range"] == [True, start, end]   # it plays its frames
         assert a["curves"] > 0 and a["keys"] == [start, end]     # its frames only
         assert f"take:{c['take']}" in a["tags"] and f"seconds:{float(c['seconds']):.1f}" in a["tags"]
         assert f"cycle:{float(c['cycle_seconds']):.2f}" in a["tags"]
+        assert f"clip {c['clip']} of {c['take']}" in a["description"]
+
+
+def test_a_rerun_keeps_the_file_the_users_catalogue_names_and_the_asset_names(bpy, source, tmp_path):
+    out = tmp_path / "out"
+    r = _run(["--library", source, "--out", out, "--no-blend", "--assets"], tmp_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assets = out / "assets" / "library_assets.blend"
+    first = assets.read_bytes(), assets.stat().st_mtime_ns
+    names = {a["name"]: a["catalog"] for a in _probe(assets)["actions"]}
+    # nothing changed: the asset file is not written again
+    r = _run(["--library", source, "--out", out, "--no-blend", "--assets"], tmp_path)
+    assert r.returncode == 0 and "unchanged: not rewritten" in r.stdout, r.stdout + r.stderr
+    assert (assets.read_bytes(), assets.stat().st_mtime_ns) == first
+    # the user renames a catalogue in the Asset Browser: Blender rewrites the file, same id, new name
+    cats_file = out / "assets" / "blender_assets.cats.txt"
+    cats = _catalogues(out)
+    uid = sorted(cats)[0]
+    text = cats_file.read_text().replace(f"{uid}:{cats[uid]}:", f"{uid}:Favourites/My walks:")
+    text += "0d7f2a50-3c55-4a5e-9a3b-0c1d2e3f4a5b:Favourites:Favourites\n"      # and adds one of their own
+    cats_file.write_text(text)
+    for _ in range(2):
+        r = _run(["--library", source, "--out", out, "--no-blend", "--assets"], tmp_path)
+        assert r.returncode == 0, r.stdout + r.stderr
+        got = _catalogues(out)
+        assert got[uid] == "Favourites/My walks" and got["0d7f2a50-3c55-4a5e-9a3b-0c1d2e3f4a5b"] == "Favourites"
+        assert {k: v for k, v in got.items() if k != uid and k in cats} == {k: v for k, v in cats.items() if k != uid}
+    assert (assets.read_bytes(), assets.stat().st_mtime_ns) == first     # catalogue names live in the text file
+    # the clips change group (the earlier run's names swapped: the groups take the other names):
+    # the asset file is rebuilt, each action keeps its name, its catalogue follows its group
+    rows = list(csv.DictReader((out / "clips.csv").open()))
+    labels = sorted({row["library_behavior"] for row in rows})
+    assert len(labels) >= 2
+    swap = {labels[0]: labels[1], labels[1]: labels[0]}
+    for row in rows:
+        row["library_behavior"] = swap.get(row["library_behavior"], row["library_behavior"])
+    with (out / "clips.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]), lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    r = _run(["--library", source, "--out", out, "--no-blend", "--assets"], tmp_path)
+    assert r.returncode == 0 and "unchanged" not in r.stdout, r.stdout + r.stderr
+    after = {a["name"]: a["catalog"] for a in _probe(assets)["actions"]}
+    assert sorted(after) == sorted(names)
+    assert any(after[n] != names[n] for n in names)
 
 
 def test_assets_without_library_exits_2_with_one_line(bpy, tmp_path):

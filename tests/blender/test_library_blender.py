@@ -1,5 +1,6 @@
 """The batch command's --library form (pip bpy, the script in a subprocess): generated AMC takes, a BVH
-take and a broken file; one .blend per take with its markers and NLA tracks, the core's index; resume."""
+take and a broken file; one .blend per take (in DIR/takes) with its markers and NLA tracks, the core's
+index; resume."""
 
 import hashlib
 import json
@@ -77,7 +78,7 @@ def test_library_writes_a_blend_and_a_report_per_take(bpy, library, tmp_path):
         if e["status"] != "ok":
             continue
         rel = e["take"]
-        blend = out / (os.path.splitext(rel)[0] + ".blend")
+        blend = out / "takes" / (os.path.splitext(rel)[0] + ".blend")
         assert blend.is_file() and e["outputs"] == [str(blend.relative_to(out))]
         rep = json.loads((out / (rel + ".json")).read_text())
         assert rep["cuts"] == e["cuts"] and rep["source"] == rel and e["runner"]["via"] == "blender"
@@ -94,7 +95,7 @@ def test_library_writes_a_blend_and_a_report_per_take(bpy, library, tmp_path):
              "arm = [o for o in bpy.data.objects if o.type == 'ARMATURE'];"
              "print(json.dumps({'markers': sorted(m.frame for m in bpy.context.scene.timeline_markers),"
              "'tracks': len(arm[0].animation_data.nla_tracks), 'armatures': len(arm)}))")
-    p = subprocess.run([sys.executable, "-c", probe, str(out / "90_01.blend")], capture_output=True, text=True,
+    p = subprocess.run([sys.executable, "-c", probe, str(out / "takes" / "90_01.blend")], capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr
     saved = json.loads(p.stdout.strip().splitlines()[-1])
@@ -103,10 +104,23 @@ def test_library_writes_a_blend_and_a_report_per_take(bpy, library, tmp_path):
     # a rerun skips everything; a missing .blend is made again; --no-blend writes reports only
     r = _run(["--library", src, "--out", out], tmp_path)
     assert "0 segmented, 4 skipped, 1 failed" in r.stdout, r.stdout + r.stderr
-    (out / "90_02.blend").unlink()
+    (out / "takes" / "90_02.blend").unlink()
     r = _run(["--library", src, "--out", out], tmp_path)
     assert "1 segmented, 3 skipped, 1 failed" in r.stdout, r.stdout + r.stderr
-    assert (out / "90_02.blend").is_file()
+    assert (out / "takes" / "90_02.blend").is_file()
+    # a library an earlier version wrote (the take's .blend beside its report) is taken up: moved, not redone
+    old = out / "90_01.blend"
+    os.replace(out / "takes" / "90_01.blend", old)
+    lines = [json.loads(x) for x in (out / "index.jsonl").read_text().splitlines()]
+    for e in lines:
+        if e["status"] == "ok":
+            e["outputs"] = [os.path.splitext(e["take"])[0] + ".blend"]
+    (out / "index.jsonl").write_text("".join(json.dumps(e, sort_keys=True) + "\n" for e in lines))
+    r = _run(["--library", src, "--out", out], tmp_path)
+    assert "0 segmented, 4 skipped, 1 failed" in r.stdout, r.stdout + r.stderr
+    assert not old.exists() and (out / "takes" / "90_01.blend").is_file()
+    assert all(e["outputs"] == ["takes/" + os.path.splitext(e["take"])[0] + ".blend"]
+               for e in map(json.loads, (out / "index.jsonl").read_text().splitlines()) if e["status"] == "ok")
     reports = tmp_path / "reports"
     r = _run(["--library", src / "90_01.amc", "--out", reports, "--no-blend"], tmp_path)
     assert r.returncode == 0, r.stdout + r.stderr
