@@ -137,6 +137,7 @@ class _BehaviorPanel:
             layout.label(text=job.short_status(), icon='SORTTIME')
         layout.operator("bsseg.segment_action", icon='SEQ_STRIP_DUPLICATE')
         layout.operator("bsseg.clear_segmentation", icon='X')
+        layout.operator("bsseg.use_library_clip", text="Use Library Clip...", icon='ASSET_MANAGER')
 
     def draw_expert(self, context):
         layout = self.layout
