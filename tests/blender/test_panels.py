@@ -51,7 +51,7 @@ def test_settings_panel_offers_parameters_and_operators(fresh, ext):
     # in view: the preset, the count and the shortest clip; the expert values are folded away
     assert {"preset", "n_cuts", "min_segment_seconds", "bones"} <= set(lay.props)
     assert not {"analysis_fps", "neighbor_share", "theta", "alpha", "beta"} & set(lay.props)
-    assert lay.operators == ["bsseg.segment_action", "bsseg.clear_segmentation"]
+    assert lay.operators == ["bsseg.segment_action", "bsseg.clear_segmentation", "bsseg.use_library_clip"]
     assert "RigAction" in lay.labels
     expert = _draw(ext, bpy.context, "draw_expert")
     assert {"use_custom", "analysis_fps", "cut_penalty", "neighbor_share", "theta", "alpha", "beta"} <= set(expert.props)
