@@ -12,9 +12,9 @@ Layout inside the library's output folder ``DIR``:
 - ``DIR/asset_library.json`` (:data:`STATE_NAME`): what the last run wrote (the asset file's
   fingerprint, size and time; each catalogue's name as written), outside the asset folder.
 
-Names. A catalogue per library behaviour, ``<skeleton>/<Kind> L7``: the skeleton named by its
-file and joints (``86 (28 joints)``), its id derived from the skeleton's id and the behaviour
-(stable across runs). An asset is named by its take and clip and the clip's own kind
+Names. A catalogue per skeleton, named by its file and joints (``86 (28 joints)``), and in it a
+catalogue per library behaviour, ``<skeleton>/<Kind> L7``, their ids derived from the skeleton's
+id and the behaviour (stable across runs). An asset is named by its take and clip and the clip's own kind
 (``86_01 clip 3 · Walk``, ``S1 Walking 2 clip 0 · Walk``), never by its group: a clip that
 changes group keeps its name; the take's path is in its description.
 
@@ -145,8 +145,13 @@ def catalog_text(behaviors, skeletons, lines, written):
     written : dict
         Each catalogue id's name as the last run wrote it (``STATE_NAME``).
     """
-    ours = {catalog_id(b["skeleton"], b["library_behavior"]): f"{skeletons[b['skeleton']]}/{library_title(b)}"
-            for b in behaviors}
+    ours, parent_of = {}, {}
+    for b in behaviors:         # the skeleton's catalogue (a real one: Blender would make it and mark it unsaved)
+        parent = catalog_id(b["skeleton"], "")
+        ours.setdefault(parent, skeletons[b["skeleton"]])
+        uid = catalog_id(b["skeleton"], b["library_behavior"])
+        ours[uid] = f"{skeletons[b['skeleton']]}/{library_title(b)}"
+        parent_of[uid] = (parent, library_title(b))
     kept, renamed = [], {}
     for line in lines:
         uid, path, _simple = _parse(line)
@@ -157,6 +162,9 @@ def catalog_text(behaviors, skeletons, lines, written):
             continue
         kept.append(line)
     out, now = list(kept), {}
+    for uid, (parent, title) in parent_of.items():      # a new behaviour of a skeleton the user renamed
+        if uid not in renamed and parent in renamed:
+            ours[uid] = f"{_parse(renamed[parent])[1]}/{title}"
     for uid, path in ours.items():
         if uid in renamed:
             out.append(renamed.pop(uid))

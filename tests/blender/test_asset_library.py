@@ -4,6 +4,7 @@ seconds and cycle, in DIR/assets (nothing else there); names that do not change 
 group; catalogues the user renamed kept; a rerun that changes nothing leaves the file as it was."""
 
 import csv
+import importlib
 import json
 import os
 import subprocess
@@ -87,7 +88,7 @@ def test_assets_one_action_per_clip_in_its_behaviours_catalogue(bpy, source, tmp
     cats = _catalogues(out)
     rep = json.loads((out / "91_01.amc.json").read_text())
     skeleton = f"91 ({len(rep['vocabulary']['features']) // 3} joints)"
-    assert sorted(cats.values()) == sorted(f"{skeleton}/{library_title(b)}" for b in behaviors)
+    assert sorted(cats.values()) == sorted([skeleton] + [f"{skeleton}/{library_title(b)}" for b in behaviors])
     title = {b["library_behavior"]: library_title(b) for b in behaviors}
     assert sorted(t.split()[0] for t in title.values()) == ["Arms", "Walk"]      # named by kind
     saved = _probe(out / "assets" / "library_assets.blend")
@@ -125,7 +126,7 @@ def test_a_rerun_keeps_the_file_the_users_catalogue_names_and_the_asset_names(bp
     # the user renames a catalogue in the Asset Browser: Blender rewrites the file, same id, new name
     cats_file = out / "assets" / "blender_assets.cats.txt"
     cats = _catalogues(out)
-    uid = sorted(cats)[0]
+    uid = sorted(k for k, v in cats.items() if "/" in v)[0]          # a behaviour's catalogue
     text = cats_file.read_text().replace(f"{uid}:{cats[uid]}:", f"{uid}:Favourites/My walks:")
     text += "0d7f2a50-3c55-4a5e-9a3b-0c1d2e3f4a5b:Favourites:Favourites\n"      # and adds one of their own
     cats_file.write_text(text)
@@ -160,3 +161,42 @@ def test_assets_without_library_exits_2_with_one_line(bpy, tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     assert [line for line in r.stderr.splitlines() if "error" in line] == [
         "bs_segment: error: --assets is for --library SRC --out DIR (the asset library of a segmented library)"]
+
+
+def test_catalogue_file_keeps_the_users_names_and_places_new_behaviours_under_them(ext):
+    cat = importlib.import_module(f"{ext.__name__}.operators.asset_catalogs")
+    walk = {"library_behavior": "L1", "skeleton": "sk-1", "kind": "walk"}
+    arms = {"library_behavior": "L2", "skeleton": "sk-1", "kind": "arms"}
+    run = {"library_behavior": "L3", "skeleton": "sk-1", "kind": "run"}
+    skeletons = {"sk-1": "86 (28 joints)"}
+    text, written = cat.catalog_text([walk, arms], skeletons, [], {})
+    lines = cat.catalog_lines(text)
+    top, l1, l2 = (cat.catalog_id("sk-1", n) for n in ("", "L1", "L2"))
+    assert {ln.split(":")[0]: ln.split(":")[1] for ln in lines} == {
+        top: "86 (28 joints)", l1: "86 (28 joints)/Walk L1", l2: "86 (28 joints)/Arms L2"}
+    # the user renames the skeleton's catalogue in the Asset Browser: Blender rewrites it and its children
+    renamed = [ln.replace("86 (28 joints)", "Subject 86") for ln in lines]
+    renamed.append("11111111-2222-3333-4444-555555555555:Mine:Mine")          # and adds one of their own
+    text, written2 = cat.catalog_text([walk, run], skeletons, renamed, written)   # L2 gone, L3 new
+    got = {ln.split(":")[0]: ln.split(":")[1] for ln in cat.catalog_lines(text)}
+    l3 = cat.catalog_id("sk-1", "L3")
+    assert got[top] == "Subject 86" and got[l1] == "Subject 86/Walk L1"
+    assert got[l3] == "Subject 86/Run L3"                                    # a new behaviour under the user's name
+    assert got[l2] == "Subject 86/Arms L2"                                   # renamed by the user (with its parent): kept
+    assert got["11111111-2222-3333-4444-555555555555"] == "Mine"
+    # a catalogue of ours the user never renamed goes with its behaviour
+    text, _ = cat.catalog_text([walk], skeletons, cat.catalog_lines(cat.catalog_text([walk, run], skeletons, [],
+                                                                                        {})[0]),
+                               cat.catalog_text([walk, run], skeletons, [], {})[1])
+    assert l3 not in {ln.split(":")[0] for ln in cat.catalog_lines(text)}
+
+
+def test_asset_names_are_short_and_stable(ext):
+    cat = importlib.import_module(f"{ext.__name__}.operators.asset_catalogs")
+    titles = cat.take_titles(["86_01.amc", "lib2/S1_walking_2.bvh", "a/x_y.bvh", "b/x_y.bvh"])
+    assert titles == {"86_01.amc": "86_01", "lib2/S1_walking_2.bvh": "S1 Walking 2", "a/x_y.bvh": "X Y (a)",
+                      "b/x_y.bvh": "X Y (b)"}
+    assert cat.asset_name("S1 Walking 2", 3, "walk") == "S1 Walking 2 clip 3 · Walk"
+    assert cat.asset_name("86_01", 0, None) == "86_01 clip 0"
+    long = cat.asset_name("W" * 80, 12, "sit_down")
+    assert len(long.encode()) <= cat.NAME_BYTES and long.endswith("… clip 12 · Sit Down")
