@@ -27,7 +27,7 @@ sys.path.insert(0, str(REPO / "tests" / "binary"))
 from bsseg_binary_harness import EXT_MODULE, resolve_blender  # noqa: E402
 
 CMU = Path(os.environ.get("BSSEG_CMU86_DIR", REPO.parent / "shared" / "data" / "cmu86"))
-SHOTS = ("nla_editor", "action_editor", "clip_list", "progress", "import_dialog", "cycle")
+SHOTS = ("nla_editor", "action_editor", "clip_list", "progress", "import_dialog", "cycle", "asset_browser")
 
 
 def build_zip(out_dir):
@@ -52,7 +52,25 @@ def install(blender, zip_path):
     return folder
 
 
-def run_session(blender, folder, *, shots, frame_step=1, size=(1600, 900)):
+def asset_library(blender, folder):
+    """The asset library of CMU 86's takes, made by the binary's own library command; its
+    asset folder (None without the four takes)."""
+    takes = sorted(CMU.glob("86_*.amc"))
+    if not takes or not (CMU / "86.asf").is_file():
+        return None
+    data = folder / "library-data"
+    data.mkdir(exist_ok=True)
+    for f in [CMU / "86.asf", *takes]:
+        shutil.copy2(f, data / f.name)
+    lib = folder / "library"
+    r = blender.run(["-c", "bs_segment", "--library", blender.inner(data), "--out", blender.inner(lib),
+                     "--no-blend", "--assets"], profile=folder / "profile")
+    if r.returncode != 0:
+        sys.exit(f"screenshots: the library command failed\n{r.describe()}")
+    return lib / "assets"
+
+
+def run_session(blender, folder, *, shots, frame_step=1, size=(1600, 900), assets=None):
     """Run window_session.py in a real window; returns (Result, the session's JSON log)."""
     data = folder / "data"
     data.mkdir(exist_ok=True)
@@ -65,7 +83,8 @@ def run_session(blender, folder, *, shots, frame_step=1, size=(1600, 900)):
     args = ["--factory-startup", "--enable-event-simulate", "--addons", EXT_MODULE,
             "--python-exit-code", "17", "--python", blender.inner(script), "--",
             "--asf", blender.inner(data / "86.asf"), "--amc", blender.inner(data / "86_01.amc"),
-            "--out", blender.inner(out), "--frame-step", str(frame_step)] + (["--shots"] if shots else [])
+            "--out", blender.inner(out), "--frame-step", str(frame_step)] + (["--shots"] if shots else []) + \
+        (["--assets", blender.inner(assets)] if assets else [])
     r = blender.run_windowed(args, profile=folder / "profile", size=size)
     log = None
     for line in r.stdout.splitlines():
@@ -99,7 +118,7 @@ def main(argv=None):
     dist = blender.new_workdir("dist")
     folder = install(blender, build_zip(dist))
     shutil.rmtree(dist, ignore_errors=True)
-    r, log, shots = run_session(blender, folder, shots=True)
+    r, log, shots = run_session(blender, folder, shots=True, assets=asset_library(blender, folder))
     if log is None or log["errors"]:
         sys.exit(f"screenshots: the window session failed\n{(log or {}).get('errors')}\n{r.describe()}")
     out = Path(args.out)

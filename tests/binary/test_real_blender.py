@@ -527,6 +527,7 @@ def test_library_assets_open_in_the_real_binary(installed):
     in its library behaviour's catalogue, its frames only, tagged with its take."""
     import csv
 
+    from bs_segment.kinds import kind_title
     from bs_segment.library.behaviors import library_title
     from bs_segment.synthetic import write_synthetic_library
 
@@ -539,16 +540,19 @@ def test_library_assets_open_in_the_real_binary(installed):
     assert "asset library" in r.stdout, r.describe()
     clips = list(csv.DictReader((out / "clips.csv").open()))
     title = {b["library_behavior"]: library_title(b) for b in csv.DictReader((out / "behaviors.csv").open())}
-    cats = {line.split(":")[0]: line.split(":")[1] for line in (out / "blender_assets.cats.txt").read_text().splitlines()
+    cats = {line.split(":")[0]: line.split(":")[1]
+            for line in (out / "assets" / "blender_assets.cats.txt").read_text().splitlines()
             if line and not line.startswith(("#", "VERSION"))}
-    rb = installed.python("assets_readback.py", [], blend=out / "library_assets.blend")
+    assert sorted(p.name for p in (out / "assets").iterdir()) == ["blender_assets.cats.txt", "library_assets.blend"]
+    rb = installed.python("assets_readback.py", [], blend=out / "assets" / "library_assets.blend")
     assert rb.returncode == 0, rb.describe()
     back = rb.json_after("BSSEG_ASSETS")
     assert back["objects"] == 0 and len(back["actions"]) == len(clips)
     by_name = {a["name"]: a for a in back["actions"]}
     for c in clips:
         name = title[c["library_behavior"]]                           # "Walk L3" by its kind, else "L3"
-        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']} {name}"]
+        kind = json.loads((out / (c["take"] + ".json")).read_text())["segments"][int(c["clip"])]["kind"]
+        a = by_name[f"{os.path.splitext(c['take'])[0]} clip {c['clip']}" + (f" · {kind_title(kind)}" if kind else "")]
         assert a["asset"] and cats[a["catalog"]].endswith("/" + name)
         assert a["range"] == [int(c["start"]), int(c["end"])] == a["keys"]
         assert f"take:{c['take']}" in a["tags"]

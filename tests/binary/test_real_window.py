@@ -45,12 +45,17 @@ def session(blender, installed):  # noqa: F811
         from bs_segment.synthetic import write_synthetic_library
         (amc, _truth), = write_synthetic_library(data, n_takes=1, seconds=30.0)
         amc, asf, step = Path(amc), data / "90.asf", 1
+    # an asset library of the take, made by the binary's own library command, for the Asset Browser
+    lib = folder / "window-library"
+    r = installed.run(["-c", "bs_segment", "--library", blender.inner(amc), "--out", blender.inner(lib),
+                       "--no-blend", "--assets"])
+    assert r.returncode == 0, r.describe()
     script = folder / "window_session.py"
     shutil.copy2(HERE / "blender_scripts" / "window_session.py", script)
     args = ["--factory-startup", "--enable-event-simulate", "--addons", EXT_MODULE,
             "--python-exit-code", "17", "--python", blender.inner(script), "--",
             "--asf", blender.inner(asf), "--amc", blender.inner(amc), "--out", blender.inner(folder),
-            "--frame-step", str(step)]
+            "--frame-step", str(step), "--assets", blender.inner(lib / "assets")]
     r = blender.run_windowed(args, profile=installed.profile)
     logs = [ln for ln in r.stdout.splitlines() if ln.startswith("BSSEG_WINDOW ")]
     assert logs, f"the window session printed no result\n{r.describe()}"
@@ -168,3 +173,16 @@ def test_nothing_is_cut_off_in_the_dope_sheet_sidebar_at_its_default_width(sessi
     width, cut, tightest = log["checks"]["dopesheet_cut_off"]
     assert width > 100 and cut == [], (width, cut, tightest)
     assert len(tightest) == 3 and tightest[0][1] > 0.5, tightest       # the texts were measured
+
+
+def test_a_clip_from_the_asset_browser_goes_onto_the_rig(session):
+    """The asset library in the Asset Browser: the selected clip's context menu offers Use Clip on
+    Active Rig; the operator links it onto the rig and the preview range is the clip's frames."""
+    _r, log = session
+    c = log["checks"]["asset_browser"]
+    assert c["assets"] > 0 and c["selected"] == c["asset"] and c["id_type"] == "ACTION", c
+    assert c["menu_drawn"] > 0 and log["checks"]["asset_menu_asset"] == c["asset"], (c, log["checks"])
+    used = c["used"]
+    assert used["result"] == ["FINISHED"] and used["action"] == c["asset"] and used["linked"], used
+    start, end = used["range"]
+    assert used["preview"] == [True, start, end] and used["frame"] == start, used

@@ -7,6 +7,7 @@ import csv
 import importlib
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -200,3 +201,32 @@ def test_asset_names_are_short_and_stable(ext):
     assert cat.asset_name("86_01", 0, None) == "86_01 clip 0"
     long = cat.asset_name("W" * 80, 12, "sit_down")
     assert len(long.encode()) <= cat.NAME_BYTES and long.endswith("… clip 12 · Sit Down")
+
+
+def test_a_rerun_with_the_folder_named_another_way_adds_no_duplicate(bpy, source, tmp_path):
+    """The Blender path's takes are the core's: the old folder named `./src`, absolute, or beside a
+    new folder adds only the new take: one index line per take, one action per clip."""
+    work = tmp_path / "work"
+    shutil.copytree(source, work / "src")
+    (work / "src2").mkdir()
+    (work / "src2" / "92.asf").write_text(acclaim_skeleton_text())
+    write_acclaim(make_moves_take([("walk", 8.0), ("arms", 8.0)])[0], work / "src2" / "92_01.amc")
+    out = tmp_path / "out"
+
+    def run(*sources):
+        r = subprocess.run([sys.executable, SCRIPT, "--library", *map(str, sources), "--out", str(out), "--no-blend",
+                            "--assets"], capture_output=True, text=True, cwd=str(work), timeout=900,
+                           env=dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user")))
+        assert r.returncode == 0, r.stdout + r.stderr
+        return r.stdout
+
+    assert "2 segmented, 0 skipped" in run("src")
+    for sources, said in ((["./src"], "0 segmented, 2 skipped"), ([work / "src"], "0 segmented, 2 skipped"),
+                          (["src", "src2"], "1 segmented, 2 skipped"), (["src"], "0 segmented, 2 skipped")):
+        assert said in run(*sources), sources
+    index = [json.loads(x) for x in (out / "index.jsonl").read_text().splitlines()]
+    assert sorted(e["take"] for e in index) == ["91_01.amc", "91_02.amc", "src2/92_01.amc"]
+    clips = list(csv.DictReader((out / "clips.csv").open()))
+    actions = _probe(out / "assets" / "library_assets.blend")["actions"]
+    assert len(actions) == len(clips) == sum(len(e["clips"]) for e in index)
+    assert len({a["name"] for a in actions}) == len(actions)

@@ -32,6 +32,8 @@ ap.add_argument("--out", required=True)
 ap.add_argument("--ext", default="bl_ext.user_default.behavior_string")
 ap.add_argument("--shots", action="store_true")
 ap.add_argument("--frame-step", type=int, default=1)
+ap.add_argument("--assets", default=None,
+                help="an asset library folder (--library ... --assets wrote it): browse it, put a clip on the rig")
 ap.add_argument("--timeout", type=float, default=900.0,
                 help="seconds after which the session gives up (a safety net, not a performance figure)")
 ARGS = ap.parse_args(argv)
@@ -110,6 +112,32 @@ for cls in EXT.ui.panels.classes:
 _wrap(bpy.types.BSSEG_OT_import_acclaim, "draw")
 _wrap(bpy.types.BSSEG_OT_merge_behaviors, "draw")
 _wrap(bpy.types.BSSEG_OT_extract_cycle, "draw")
+
+
+def _wrap_menu():
+    """Count the draws of the extension's entry in the Asset Browser's context menu (and whether
+    it offered the operator: only for an Action asset)."""
+    mod = EXT.operators.library_clip
+    menu = getattr(bpy.types, "ASSETBROWSER_MT_context_menu", None)
+    if menu is None:
+        LOG["checks"]["asset_menu"] = "no ASSETBROWSER_MT_context_menu"
+        return
+    menu.remove(mod._menu)
+    orig = mod._menu
+
+    def drawn(self, context):
+        key = "ASSETBROWSER_MT_context_menu.bsseg"
+        LOG["drawn"][key] = LOG["drawn"].get(key, 0) + 1
+        asset = getattr(context, "asset", None)
+        LOG["checks"]["asset_menu_asset"] = getattr(asset, "name", None)
+        try:
+            orig(self, context)
+        except Exception:
+            LOG["errors"].append(f"{key}: " + traceback.format_exc())
+    menu.append(drawn)
+
+
+_wrap_menu()
 
 
 def window():
@@ -567,6 +595,9 @@ def session():
     if ARGS.shots:
         shot("action_editor")
 
+    if ARGS.assets:
+        yield from asset_browser(obj, big)
+
     # nothing selected, then nothing segmented: the panels say so
     bpy.context.view_layer.objects.active = None
     redraw()
@@ -578,6 +609,90 @@ def session():
     yield 0.3
     redraw()
     step("done")
+
+
+def asset_browser(obj, big):
+    """The asset library in the Asset Browser: a clip selected, the context menu with Use Clip on
+    Active Rig, the clip put on the rig (linked) and the preview range set to it."""
+    lib_file = os.path.join(ARGS.assets, "library_assets.blend")
+    with bpy.data.libraries.load(lib_file, assets_only=True) as (src, _dst):
+        names = list(src.actions)
+    name = next((n for n in names if "Walk" in n), names[0] if names else None)
+    checks = LOG["checks"]["asset_browser"] = {"assets": len(names), "asset": name}
+    libs = bpy.context.preferences.filepaths.asset_libraries
+    with override():
+        bpy.ops.preferences.asset_library_add(directory=ARGS.assets)
+    lib = next(x for x in libs if os.path.realpath(bpy.path.abspath(x.path)) == os.path.realpath(ARGS.assets))
+    lib.name = "Behavior Clips"
+    lib.import_method = 'LINK'
+    big.type = 'FILE_BROWSER'
+    yield 0.3
+    big.ui_type = 'ASSETS'
+    yield 0.5
+    space = big.spaces.active
+    for _ in range(20):
+        if space.params is not None:
+            break
+        redraw()
+        yield 0.25
+    space.params.asset_library_reference = lib.name
+    space.params.import_method = 'FOLLOW_PREFS'
+    asset = None
+    for _ in range(120):                  # the library is read in the background
+        redraw()
+        yield 0.25
+        with override(big):
+            space.activate_file_by_relative_path(relative_path=f"library_assets.blend/Action/{name}")
+            asset = getattr(bpy.context, "asset", None)
+        if asset is not None:
+            break
+    checks["selected"] = getattr(asset, "name", None)
+    checks["id_type"] = getattr(asset, "id_type", None)
+    redraw()
+    if asset is None:
+        return
+    # its behaviour's catalogue opened in the tree (the grid shows that behaviour's clips)
+    catalog = asset.metadata.catalog_id
+    space.params.catalog_id = catalog
+    for _ in range(20):
+        redraw()
+        yield 0.25
+        with override(big):
+            space.activate_file_by_relative_path(relative_path=f"library_assets.blend/Action/{name}")
+            asset = getattr(bpy.context, "asset", None)
+        if asset is not None:
+            break
+    checks["catalog"] = [catalog, getattr(getattr(asset, "metadata", None), "catalog_id", None)]
+    if asset is None:
+        return
+    # the context menu (right click) offers the operator for the selected clip
+    region = region_of(big)
+    x, y = region.x + region.width // 3, region.y + region.height // 2
+    with override(big):
+        bpy.ops.wm.call_menu(name="ASSETBROWSER_MT_context_menu")
+    yield 0.5
+    redraw()
+    checks["menu_drawn"] = LOG["drawn"].get("ASSETBROWSER_MT_context_menu.bsseg", 0)
+    if ARGS.shots:
+        shot("asset_browser")
+    key(window(), 'ESC', x, y)
+    yield 0.3
+    before = obj.animation_data.action
+    with override(big):
+        r = bpy.ops.bsseg.use_library_clip('INVOKE_DEFAULT')
+    sc = bpy.context.scene
+    act = obj.animation_data.action
+    checks["used"] = {"result": sorted(r), "action": act.name if act else None,
+                      "linked": bool(act is not None and act.library is not None),
+                      "range": [int(v) for v in act.frame_range] if act else None,
+                      "preview": [sc.use_preview_range, sc.frame_preview_start, sc.frame_preview_end],
+                      "frame": sc.frame_current}
+    # the rest of the session works on the take's action again (undo is tested headless)
+    EXT.operators.compat.assign_action(obj, before, EXT.operators.library_clip._slot(before))
+    sc.use_preview_range = False
+    big.type = 'DOPESHEET_EDITOR'
+    yield 0.3
+    redraw()
 
 
 def driver(gen=session()):
