@@ -9,8 +9,10 @@ report, its clips and their names, and its line takes the file's current path. A
 renamed is the same take; two files with the same bytes found in one run are two takes.
 
 An index written before this rule may hold one take twice (``86_01.amc`` and
-``lib/86_01.amc``): a line not found in this run whose content is a take's of this run is
-dropped (:func:`match_takes` returns it), so the take is counted once.
+``lib/86_01.amc``): a line not found in this run whose content is a take's of this run, and
+whose key is that take's seen from another folder (one key ends with the other), is dropped
+(:func:`match_takes` returns it), so the take is counted once. Files of the same bytes under
+other names stay takes of their own.
 """
 
 from __future__ import annotations
@@ -66,7 +68,19 @@ def match_takes(takes, previous, asf_hash):
         key = same[0]
         del unclaimed[key]
         out.append(dataclasses.replace(t, rel=key))
-    present = {c for c in contents.values() if c is not None}
-    dropped = sorted(k for k, e in unclaimed.items() if (e["sha256"], e.get("asf_sha256"), e.get("size")) in present)
+    present = {}                    # each content's paths: as found now, and its key
+    for found, kept in zip(takes, out):
+        c = contents[found.rel]
+        if c is not None:
+            present.setdefault(c, []).extend({found.rel, kept.rel})
+    dropped = sorted(k for k, e in unclaimed.items()
+                     if any(_one_path(k, rel) for rel in present.get((e["sha256"], e.get("asf_sha256"), e.get("size")),
+                                                                   ())))
     out.sort(key=lambda t: t.rel)
     return out, dropped, hashes
+
+
+def _one_path(a, b):
+    """Whether keys ``a`` and ``b`` name one file from two folders (``86_01.amc`` and
+    ``lib/86_01.amc``): one ends with the other."""
+    return a == b or a.endswith("/" + b) or b.endswith("/" + a)

@@ -210,6 +210,7 @@ def test_a_rerun_with_the_folder_named_another_way_adds_no_duplicate(bpy, source
     shutil.copytree(source, work / "src")
     (work / "src2").mkdir()
     (work / "src2" / "92.asf").write_text(acclaim_skeleton_text())
+    # the new take has the bytes of src/91_01.amc under another name: a take of its own
     write_acclaim(make_moves_take([("walk", 8.0), ("arms", 8.0)])[0], work / "src2" / "92_01.amc")
     out = tmp_path / "out"
 

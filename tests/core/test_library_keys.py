@@ -129,3 +129,8 @@ def test_a_moved_or_renamed_file_keeps_its_line_and_twins_are_two_takes(tree, tm
     r = bs("library", src, "--out", out, cwd=tmp_path)
     assert counts(r) == (1, 2)
     assert sorted(e["take"] for e in lines(out)) == ["90_01.amc", "90_02.amc", "90_03.amc"]
+    # and stays one when a later run leaves it out (a take not in a run keeps its line)
+    os.replace(src / "90_03.amc", tmp_path / "90_03.amc")
+    r = bs("library", src, "--out", out, cwd=tmp_path)
+    assert counts(r) == (0, 2)
+    assert sorted(e["take"] for e in lines(out)) == ["90_01.amc", "90_02.amc", "90_03.amc"]
