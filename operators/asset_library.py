@@ -40,8 +40,9 @@ def _read_text(path, label):
     """The text of ``path`` ('' when there is none); a file that does not read is refused (its
     catalogues would be lost)."""
     from ..bs_segment.errors import MotionFileError
-    from ..bs_segment.io._text import read_file
+    from ..bs_segment.io._text import read_file, read_lines
     try:
+        read_lines(path)                # a text file (not binary, not a FIFO, UTF-8): else its reason
         return read_file(path, lambda fh: fh.read()).decode("utf-8")
     except MotionFileError as exc:
         if exc.reason in ("no such file", "empty file"):

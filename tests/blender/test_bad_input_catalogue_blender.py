@@ -505,7 +505,8 @@ def test_library_never_saves_a_blend_through_a_link_onto_a_take(bpy, tmp_path, f
     out.mkdir()
     (out / "index.jsonl").write_text(json.dumps({"schema": INDEX_SCHEMA, "take": "old.amc", "status": "failed",
                                                  "error": "old", "report": None, "cuts": [], "clips": []}) + "\n")
-    os.symlink(src / "90_01.amc", out / "90_01.blend")
+    (out / "takes").mkdir()
+    os.symlink(src / "90_01.amc", out / "takes" / "90_01.blend")
     before = folder_state(src)
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     r = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "bs_segment_blender.py"), "--library", str(src),
@@ -513,10 +514,10 @@ def test_library_never_saves_a_blend_through_a_link_onto_a_take(bpy, tmp_path, f
     assert r.returncode == 1, r.stdout + r.stderr
     assert "Traceback" not in r.stderr
     index = {e["take"]: e for e in map(json.loads, (out / "index.jsonl").read_text().splitlines())}
-    assert index["90_01.amc"]["error"] == (f".blend {out}/90_01.blend is reached through a symlink (to {src}/90_01.amc): "
-                                           f"refusing to write through a link in {out}")
-    assert index["90_02.amc"]["status"] == "ok" and (out / "90_02.blend").is_file()
-    assert folder_state(src) == before and os.path.islink(out / "90_01.blend")
+    assert index["90_01.amc"]["error"] == (f".blend {out}/takes/90_01.blend is reached through a symlink (to "
+                                           f"{src}/90_01.amc): refusing to write through a link in {out}")
+    assert index["90_02.amc"]["status"] == "ok" and (out / "takes" / "90_02.blend").is_file()
+    assert folder_state(src) == before and os.path.islink(out / "takes" / "90_01.blend")
 
 
 def _file_size_limit(limit):
@@ -597,8 +598,8 @@ def test_library_on_a_full_disk_is_a_failed_line_per_take_and_leaves_no_blend(bp
     index = read_index(out / "index.jsonl", problems)
     assert problems == [] and sorted(index) == ["90_01.amc", "90_02.amc"]
     for take in ("90_01", "90_02"):
-        assert index[f"{take}.amc"]["error"] in _full_disk_lines(f".blend {out}/{take}.blend")
-    assert not [p.name for p in out.iterdir() if p.suffix == ".blend" or
+        assert index[f"{take}.amc"]["error"] in _full_disk_lines(f".blend {out}/takes/{take}.blend")
+    assert not [p.name for p in out.rglob("*") if p.suffix == ".blend" or
                 (p.name.startswith(".bs_segment-") and not p.name.endswith(".lock"))]
     assert folder_state(src) == before
 
@@ -615,30 +616,30 @@ def asset_source(tmp_path_factory):
 
 def _out_with(make):
     def setup(folder):
-        (folder / "out").mkdir()
-        make(folder / "out")
+        (folder / "out" / "assets").mkdir(parents=True)
+        make(folder / "out" / "assets")
     return setup
 
 
 ASSET_CASES = [
     ("catalogues-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "blender_assets.cats.txt")),
-     "asset catalogues {folder}/out/blender_assets.cats.txt is a symlink (to ../mine.txt): refusing to write through "
-     "a link in {folder}/out"),
+     "asset catalogues {folder}/out/assets/blender_assets.cats.txt is a symlink (to ../mine.txt): refusing "
+     "to write through a link in {folder}/out"),
     ("catalogues-a-folder", _out_with(lambda o: (o / "blender_assets.cats.txt").mkdir()),
-     "asset catalogues {folder}/out/blender_assets.cats.txt is a directory: give a file name"),
+     "asset catalogues {folder}/out/assets/blender_assets.cats.txt is a directory: give a file name"),
     ("catalogues-a-fifo", _out_with(lambda o: os.mkfifo(o / "blender_assets.cats.txt")),
-     "asset catalogues {folder}/out/blender_assets.cats.txt is a FIFO, not a regular file: refusing to write there"),
+     "asset catalogues {folder}/out/assets/blender_assets.cats.txt is a FIFO, not a regular file: refusing to write there"),
     ("catalogues-binary", _out_with(lambda o: (o / "blender_assets.cats.txt").write_bytes(b"VERSION 1\n\x00\x01")),
-     "asset catalogues {folder}/out/blender_assets.cats.txt: binary data, not a text motion file: it is not "
+     "asset catalogues {folder}/out/assets/blender_assets.cats.txt: binary data, not a text motion file: it is not "
      "replaced (the user's catalogues would be lost)"),
     ("asset-blend-a-link", _out_with(lambda o: os.symlink("../mine.txt", o / "library_assets.blend")),
-     "asset library {folder}/out/library_assets.blend is a symlink (to ../mine.txt): refusing to write through a "
+     "asset library {folder}/out/assets/library_assets.blend is a symlink (to ../mine.txt): refusing to write through a "
      "link in {folder}/out"),
     ("asset-blend-a-folder", _out_with(lambda o: (o / "library_assets.blend").mkdir()),
-     "asset library {folder}/out/library_assets.blend is a directory: give a file name"),
-    ("a-take-named-like-the-asset-file",
-     lambda f: (f / "src" / "library_assets.amc").write_bytes((f / "src" / "90_01.amc").read_bytes()),
-     "a take's .blend would be library_assets.blend, the asset library's name: rename the take"),
+     "asset library {folder}/out/assets/library_assets.blend is a directory: give a file name"),
+    ("asset-folder-a-link", lambda f: ((f / "out").mkdir(), (f / "elsewhere").mkdir(),
+                                       os.symlink(f / "elsewhere", f / "out" / "assets")),
+     "asset folder {folder}/out/assets is not a folder of the library's: refusing to write there"),
 ]
 
 
@@ -665,7 +666,7 @@ def test_an_assets_rerun_keeps_the_catalogues_the_user_added(fresh, ext, asset_s
     args = ["--library", str(asset_source), "--out", "out", "--assets", "--no-blend", "-q"]
     err = io.StringIO()
     assert ext.operators.batch.run_batch(args, out=io.StringIO(), err=err) == 0, err.getvalue()
-    cats = tmp_path / "out" / "blender_assets.cats.txt"
+    cats = tmp_path / "out" / "assets" / "blender_assets.cats.txt"
     ours = [line for line in cats.read_text().splitlines() if line and line[0] != "#" and ":" in line]
     assert ours
     mine = "0d7e8a1c-1111-4222-8333-944455556666:Favourites/Walks:Favourites-Walks"
@@ -761,7 +762,7 @@ def test_library_over_hostile_bvhs_fails_each_with_the_cores_line(bpy, tmp_path,
             read_bvh(src / f"{name}.bvh")
         assert (index[f"{name}.bvh"]["status"], index[f"{name}.bvh"]["error"]) == ("failed", str(core.value)), name
     for name in good:
-        assert index[f"{name}.bvh"]["status"] == "ok" and (out / f"{name}.blend").is_file(), name
+        assert index[f"{name}.bvh"]["status"] == "ok" and (out / "takes" / f"{name}.blend").is_file(), name
     assert folder_state(src) == before
 
 
