@@ -238,8 +238,10 @@ def run(args, out, err, params):
             status, payload = _segment_take(bpy, task, args, out_dir, core_params, inputs)
             on_result(task, status, payload)
 
+    # "summaries": the clip summaries are the file's (file_summaries): a take an earlier version
+    # summarised from the imported action is done again once, so the library has one vocabulary
     settings = {"via": "blender", "blend": not args.no_blend, "import_step": args.import_step,
-                "import_scale": args.import_scale, "import_rotation": args.import_rotation}
+                "import_scale": args.import_scale, "import_rotation": args.import_rotation, "summaries": "file"}
     needs = (lambda rel: []) if args.no_blend else (lambda rel: [blend_name(rel)])
     try:
         res = run_library(args.library, out_dir, asf=args.asf, preset=preset, overrides=params, jobs=1,
