@@ -10,8 +10,9 @@ clip's frames (its stored frame range: the take's frame numbers), so playback pl
 
 The asset is the Asset Browser's active one (``context.asset``), or, given ``filepath`` and
 ``asset_name``, the action of that name in that .blend (the sidebar's form, and a script's).
-One undo step. Refused with a message, nothing changed: no armature active, no Action asset,
-an asset file that does not hold the action.
+One undo step. The rig's earlier action is kept (given a fake user when the rig was its only
+user: saving would otherwise drop it). Refused with a message, nothing changed: no armature
+active, no Action asset, an asset file that does not hold the action.
 """
 
 import os
@@ -166,6 +167,12 @@ class BSSEG_OT_use_library_clip(bpy.types.Operator):
             if action is None:
                 self.report({'ERROR'}, f"{os.path.basename(path)} holds no action '{name}'")
                 return {'CANCELLED'}
+        before = obj.animation_data.action if obj.animation_data else None
+        kept = ""
+        if before is not None and before != action and before.users <= 1 and not before.use_fake_user \
+                and before.library is None:
+            before.use_fake_user = True     # the rig's action would have no user left: saving would drop it
+            kept = f"; '{before.name}' kept (fake user)"
         compat.assign_action(obj, action, _slot(action))
         start, end = (int(round(v)) for v in action.frame_range)
         scene = context.scene
@@ -178,9 +185,9 @@ class BSSEG_OT_use_library_clip(bpy.types.Operator):
         how = "linked" if action.library is not None else "appended"
         if used and not used & bones:
             self.report({'WARNING'}, f"'{action.name}' {how} on {obj.name}, but it animates none of its bones "
-                                     "(a rig of the take's skeleton plays it)")
+                                     f"(a rig of the take's skeleton plays it){kept}")
         else:
-            self.report({'INFO'}, f"'{action.name}' {how} on {obj.name}: frames {start}-{end} (preview range)")
+            self.report({'INFO'}, f"'{action.name}' {how} on {obj.name}: frames {start}-{end} (preview range){kept}")
         return {'FINISHED'}
 
 

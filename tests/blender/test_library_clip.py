@@ -96,6 +96,14 @@ def test_a_clip_appended_once_is_reused(asset_file):
     assert len(local) == 1 and obj.animation_data.action == local[0] and local[0].asset_data is None
     scene = bpy.context.scene
     assert (scene.frame_preview_start, scene.frame_preview_end) == (1, 1961)
+    # the rig's own action, replaced, is kept for the next save (its only user was the rig)
+    obj.animation_data.action = None
+    own = bpy.data.actions.new("RigAction")
+    obj.animation_data.action = own
+    assert bpy.ops.bsseg.use_library_clip(filepath=str(path), asset_name=names[0],
+                                          import_method='APPEND_REUSE') == {'FINISHED'}
+    assert own.use_fake_user and own.users == 1
+    bpy.data.actions.remove(own)
     # Append makes a copy each time
     assert bpy.ops.bsseg.use_library_clip(filepath=str(path), asset_name=names[0], import_method='APPEND') == \
         {'FINISHED'}
