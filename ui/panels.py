@@ -147,6 +147,7 @@ class _BehaviorPanel:
         for k, part in enumerate(_wrap_words(not_take or "", chars_per_line(context))):
             layout.label(text=part, icon='INFO' if k == 0 else 'BLANK1')
         layout.operator("bsseg.clear_segmentation", icon='X')
+        layout.operator("bsseg.use_library_clip", text="Use Library Clip...", icon='ASSET_MANAGER')
 
     def draw_expert(self, context):
         layout = self.layout
