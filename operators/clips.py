@@ -432,7 +432,7 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
                "travel": self.travel, "root_bone": quality["root_bone"],
                "loop_pose_bone": quality["pose_bone"], "loop_velocity_bone": quality["velocity_bone"],
                **{f"loop_{key}": round(quality[key], 3) for key in
-                  ("pose_deg", "velocity_deg", "root_cm", "root_velocity_cm", "travel_cm")}}
+                  ("pose_deg", "velocity_deg", "turn_deg", "root_cm", "root_velocity_cm", "travel_cm")}}
         action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['name']}", tag)
         xs = np.arange(0.0, length + 1.0)             # from frame 0: time 0 in a game engine
         for fc in fcurves:
@@ -557,16 +557,29 @@ Back to the source gives the action and the preview range back)"""
         return {'FINISHED'}
 
 
+#: The root's turn over the cycle (degrees) from which the report and the panel say it was taken out.
+TURN_SAID_DEG = 5.0
+
+
+def _turn_said(tag):
+    turn = abs(tag.get("loop_turn_deg", 0.0))
+    return f"took out a {turn:.0f}\u00b0 turn" if turn >= TURN_SAID_DEG else ""
+
+
 def seam_note(tag):
     """What closing the loop took, in one short phrase: the pose gap between the source cycle's
-    last and first frame (the largest of any bone), which the loop spreads over the cycle."""
-    return f"closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop"
+    last and first frame (the largest of any bone), which the loop spreads over the cycle, and
+    the root's turn about up taken out where it turned more than a little."""
+    turn = _turn_said(tag)
+    return f"closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop" + (f"; {turn}" if turn else "")
 
 
 def seam_lines(tag):
     """The panel's lines on how the loop was closed (the source cycle's mismatches, now gone)."""
     lines = [f"Closed a {tag['loop_pose_deg']:.1f}\u00b0 pose gap at the loop",
              f"and a {tag['loop_velocity_deg']:.1f}\u00b0/frame speed gap"]
+    if _turn_said(tag):
+        lines.append(_turn_said(tag).capitalize())
     if tag.get("root_bone"):
         lines += [f"Root: closed a {tag.get('loop_root_cm', 0.0):.1f} cm height gap",
                   f"and a {tag.get('loop_root_velocity_cm', 0.0):.1f} cm/frame speed gap"]

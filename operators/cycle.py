@@ -9,6 +9,10 @@ Frames ``first`` .. ``first + length`` are sampled on every F-curve. Then:
   frame (the Euler of each rotation closest to the frame before), quaternion curves keep
   their sign from frame to frame. Where the last frame's angles are the first's plus whole
   turns, the curve repeats with that offset, so the angles run on across the seam;
+* the root's turn about the world up over the cycle (its heading, like its travel, is where the
+  performer goes, not their pose) is taken out a growing share per frame before that, so the
+  loop faces one way at both ends and keeps its sway within the cycle; what is left of the
+  root's rotation gap (tilt and roll) closes as for every bone;
 * the root's travel over the floor (the parentless bone's keyed location, in world axes) is
   taken out (``IN_PLACE``: the root stays where it starts, its height kept) or carried on
   (``CARRY``: the location curves repeat with offset, so each loop starts where the last
@@ -17,9 +21,12 @@ Frames ``first`` .. ``first + length`` are sampled on every F-curve. Then:
   the last and the first frame taken out a growing share per frame.
 
 The figures say how well the source cycle closed before that correction: the largest
-rotation of any bone between its first and last pose, and between its rotation per frame
-leaving the first and arriving at the last (degrees), and the root's height mismatch (cm,
-its travel over the floor apart) and velocity mismatch (cm per frame).
+rotation of any bone between its first and last pose (the root's turn about up apart), and
+between its rotation per frame leaving the first and arriving at the last (degrees), the
+root's turn about up over the cycle (degrees, counter-clockwise seen from above), and the
+root's height mismatch (cm, its travel over the floor apart) and velocity mismatch (cm per
+frame). In Carry On the location still repeats with the source's offset per loop, unturned:
+a clip that turns loops straight ahead.
 """
 
 import math
@@ -95,16 +102,60 @@ def _quat_at(mode, curves, frame):
     return _as_quat(mode, vals)
 
 
+def root_bone(obj, fcurves):
+    """The root whose turn is travel: the bone ``root_location`` finds, else the first parentless
+    bone whose rotation is keyed (or None)."""
+    pb, _curves = root_location(obj, fcurves)
+    if pb is not None:
+        return pb
+    keyed = rotation_curves(obj, fcurves)
+    return next((b for b in obj.pose.bones if b.parent is None and b.name in keyed), None)
+
+
+def _to_world(obj, pb):
+    """The rotation from the root's rotation channels' axes to world axes (the rig's transform
+    and the bone's rest, as for its location)."""
+    return _world_axes(obj, pb).normalized().to_quaternion()
+
+
+def headings(qs, to_world):
+    """The root's turn about the world up at each rotation of ``qs`` since the first (radians):
+    the vertical part of each frame's rotation in world axes, summed, so that it runs on past
+    half turns and stays defined however far the bone tilts."""
+    inv = to_world.inverted()
+    out = [0.0]
+    prev = to_world @ qs[0] @ inv
+    for q in qs[1:]:
+        cur = to_world @ q @ inv
+        step = cur @ prev.inverted()
+        if step.w < 0.0:
+            step.negate()
+        out.append(out[-1] + 2.0 * math.atan2(step.z, step.w))
+        prev = cur
+    return np.array(out)
+
+
+def turned(q, to_world, angle):
+    """``q`` turned by ``angle`` (radians) about the world up."""
+    return to_world.inverted() @ Quaternion((0.0, 0.0, 1.0), angle) @ to_world @ q
+
+
 def loop_quality(obj, fcurves, first, last):
     """How well frames ``first`` .. ``last`` loop: the largest rotation of any bone between the
-    pose at ``last`` and at ``first`` (pose mismatch), and between its per-frame rotation
-    leaving ``first`` and arriving at ``last`` (velocity mismatch), both in degrees, with
-    the bones where they are largest."""
-    pose = vel = 0.0
+    pose at ``last`` and at ``first`` (pose mismatch; the root's turn about up taken out), and
+    between its per-frame rotation leaving ``first`` and arriving at ``last`` (velocity
+    mismatch), both in degrees, with the bones where they are largest; and the root's turn about
+    up from ``first`` to ``last`` (``turn_deg``)."""
+    pose = vel = turn = 0.0
     pose_bone = vel_bone = ""
+    root = root_bone(obj, fcurves)
     for bone, (mode, curves) in rotation_curves(obj, fcurves).items():
         q0, q1 = _quat_at(mode, curves, first), _quat_at(mode, curves, first + 1)
         p0, p1 = _quat_at(mode, curves, last - 1), _quat_at(mode, curves, last)
+        if root is not None and bone == root.name:
+            to_world = _to_world(obj, root)
+            turn = headings([_quat_at(mode, curves, f) for f in range(first, last + 1)], to_world)[-1]
+            p0, p1 = turned(p0, to_world, -turn), turned(p1, to_world, -turn)
         d_pose = math.degrees(q0.rotation_difference(p1).angle)
         d_pose = min(d_pose, 360.0 - d_pose)
         leave, arrive = q0.rotation_difference(q1), p0.rotation_difference(p1)
@@ -114,7 +165,8 @@ def loop_quality(obj, fcurves, first, last):
             pose, pose_bone = d_pose, bone
         if d_vel > vel:
             vel, vel_bone = d_vel, bone
-    return {"pose_deg": pose, "pose_bone": pose_bone, "velocity_deg": vel, "velocity_bone": vel_bone}
+    return {"pose_deg": pose, "pose_bone": pose_bone, "velocity_deg": vel, "velocity_bone": vel_bone,
+            "turn_deg": math.degrees(turn)}
 
 
 def _world_axes(obj, pb):
@@ -188,8 +240,13 @@ def make_loop(obj, fcurves, first, length, *, travel='IN_PLACE'):
     samples = {fc: np.array([fc.evaluate(f) for f in frames]) for fc in fcurves}
     share = np.linspace(0.0, 1.0, n)
     out, offset, done = {}, set(), set()
-    for _bone, (mode, curves) in rotation_curves(obj, fcurves).items():
+    root = root_bone(obj, fcurves)
+    for bone, (mode, curves) in rotation_curves(obj, fcurves).items():
         qs = [_as_quat(mode, _bone_values(mode, curves, samples, k)) for k in range(n)]
+        if root is not None and bone == root.name:      # the turn about up is travel: taken out
+            to_world = _to_world(obj, root)
+            turn = headings(qs, to_world)[-1]
+            qs = [turned(q, to_world, -s * turn) for s, q in zip(share, qs)]
         back = qs[0] @ qs[-1].inverted()               # the rotation from the last pose to the first
         if back.w < 0.0:
             back.negate()
