@@ -272,6 +272,64 @@ def key(win, kind, x, y):
     win.event_simulate(type=kind, value='RELEASE', x=x, y=y)
 
 
+def root_gap(obj, tag, root="root"):
+    """The source root's rotation gap between the cycle's first and last frame in world axes: its
+    whole angle, its turn about up (the twist, -180..180) and the angle left once that turn is
+    taken out (the swing; degrees)."""
+    import math
+    from mathutils import Euler
+    src = bpy.data.actions[tag["source"]]
+    slot = getattr(obj.animation_data, "action_slot", None)
+    if slot is not None and not hasattr(src, "fcurves"):
+        from bpy_extras import anim_utils
+        fcs = list(anim_utils.action_get_channelbag_for_slot(src, slot).fcurves)
+    else:
+        fcs = list(src.fcurves)
+    path = f'pose.bones["{root}"].rotation_euler'
+    idx = {fc.array_index: fc for fc in fcs if fc.data_path == path}
+    mode = obj.pose.bones[root].rotation_mode
+    a = (obj.matrix_world.to_3x3() @ obj.pose.bones[root].bone.matrix_local.to_3x3()).normalized().to_quaternion()
+    world = [a @ Euler([idx[i].evaluate(f) if i in idx else 0.0 for i in range(3)], mode).to_quaternion()
+             @ a.inverted() for f in (tag["start"], tag["end"])]
+    d = world[1] @ world[0].inverted()
+    if d.w < 0.0:
+        d.negate()
+    whole = math.degrees(d.angle)
+    return {"whole_deg": min(whole, 360.0 - whole),
+            "twist_deg": math.degrees(2.0 * math.atan2(d.z, d.w)),
+            "swing_deg": math.degrees(2.0 * math.acos(min(1.0, math.hypot(d.w, d.z))))}
+
+
+def cycle_heading(obj, act, root="root"):
+    """The extracted cycle's root heading over one loop (degrees from frame 0, the vertical part
+    of each frame's world rotation step summed): its smallest and largest, and at the last frame
+    (the twist about up of its rotation from frame 0's, -180..180)."""
+    import math
+    from mathutils import Euler
+    tag = json.loads(act["bs_segment_clip"])
+    slot = act.slots[0] if hasattr(act, "slots") and len(act.slots) else None
+    if slot is not None and not hasattr(act, "fcurves"):
+        from bpy_extras import anim_utils
+        fcs = list(anim_utils.action_get_channelbag_for_slot(act, slot).fcurves)
+    else:
+        fcs = list(act.fcurves)
+    idx = {fc.array_index: fc for fc in fcs if fc.data_path == f'pose.bones["{root}"].rotation_euler'}
+    mode = obj.pose.bones[root].rotation_mode
+    a = (obj.matrix_world.to_3x3() @ obj.pose.bones[root].bone.matrix_local.to_3x3()).normalized().to_quaternion()
+    world = [a @ Euler([idx[i].evaluate(f) if i in idx else 0.0 for i in range(3)], mode).to_quaternion()
+             @ a.inverted() for f in range(tag["end"] - tag["start"] + 1)]
+    heading = [0.0]
+    for q0, q1 in zip(world, world[1:]):
+        step = q1 @ q0.inverted()
+        if step.w < 0.0:
+            step.negate()
+        heading.append(heading[-1] + math.degrees(2.0 * math.atan2(step.z, step.w)))
+    end = world[-1] @ world[0].inverted()
+    if end.w < 0.0:
+        end.negate()
+    return {"end_deg": math.degrees(2.0 * math.atan2(end.z, end.w)), "min_deg": min(heading), "max_deg": max(heading)}
+
+
 def seam_steps(obj, act, root="root"):
     """The largest step of the root's world position (cm) and of any bone's rotation (degrees)
     between half frames across the loop's seams and inside the loops, over three loops."""
@@ -593,7 +651,9 @@ def session():
         act = next((a for a in bpy.data.actions if "bs_segment_clip" in a
                     and json.loads(a["bs_segment_clip"]).get("kind") == "cycle"), None)
         cycles[travel] = {"result": sorted(r), "tag": json.loads(act["bs_segment_clip"]) if act else None,
-                          "steps": seam_steps(obj, act) if act else None}
+                          "steps": seam_steps(obj, act) if act else None,
+                          "root_gap": root_gap(obj, json.loads(act["bs_segment_clip"])) if act else None,
+                          "heading": cycle_heading(obj, act) if act else None}
     sc = bpy.context.scene
     preview = lambda: [sc.use_preview_range, sc.frame_preview_start, sc.frame_preview_end]   # noqa: E731
     cycles["preview_before"] = preview()
