@@ -24,7 +24,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests" / "binary"))
 
-from bsseg_binary_harness import EXT_MODULE, resolve_blender  # noqa: E402
+from bsseg_binary_harness import EXT_MODULE, copy_window_session, resolve_blender  # noqa: E402
 
 CMU = Path(os.environ.get("BSSEG_CMU86_DIR", REPO.parent / "shared" / "data" / "cmu86"))
 SHOTS = ("nla_editor", "action_editor", "clip_list", "progress", "import_dialog", "cycle", "asset_browser")
@@ -78,8 +78,7 @@ def run_session(blender, folder, *, shots, frame_step=1, size=(1600, 900), asset
         shutil.copy2(CMU / f, data / f)
     out = folder / "shots"
     out.mkdir(exist_ok=True)
-    script = folder / "window_session.py"
-    shutil.copy2(REPO / "tests" / "binary" / "blender_scripts" / "window_session.py", script)
+    script = copy_window_session(folder)
     args = ["--factory-startup", "--enable-event-simulate", "--addons", EXT_MODULE,
             "--python-exit-code", "17", "--python", blender.inner(script), "--",
             "--asf", blender.inner(data / "86.asf"), "--amc", blender.inner(data / "86_01.amc"),

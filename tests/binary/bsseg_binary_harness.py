@@ -27,6 +27,15 @@ ENV_FILE = Path(os.environ.get("BSSEG_BLENDER_ENV", REPO / ".cache" / "blender.e
 DEFAULT_ROOT = Path("/opt/bsseg-trixie")
 EXT_ID = "behavior_string"
 EXT_MODULE = f"bl_ext.user_default.{EXT_ID}"
+#: The real-window session and the module of what it measures, copied side by side
+WINDOW_SESSION = ("window_session.py", "window_measures.py")
+
+
+def copy_window_session(folder) -> Path:
+    """Copy the real-window session's files into ``folder``; the path of the script to run."""
+    for name in WINDOW_SESSION:
+        shutil.copy2(HERE / "blender_scripts" / name, Path(folder) / name)
+    return Path(folder) / WINDOW_SESSION[0]
 # A safety net against a hung binary, not a performance assertion.
 RUN_TIMEOUT_S = float(os.environ.get("BSSEG_BLENDER_TIMEOUT", "900"))
 

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import pytest
 
-from bsseg_binary_harness import EXT_MODULE, HERE, REPO, unavailable
+from bsseg_binary_harness import EXT_MODULE, REPO, copy_window_session, unavailable
 from test_real_blender import extension_zip, installed  # noqa: F401  (shared session fixtures)
 
 SHARED_CMU = Path(os.environ.get("BSSEG_CMU86_DIR", REPO.parent / "shared" / "data" / "cmu86"))
@@ -51,8 +51,7 @@ def session(blender, installed):  # noqa: F811
     r = installed.run(["-c", "bs_segment", "--library", blender.inner(amc), "--out", blender.inner(lib),
                        "--no-blend", "--assets"])
     assert r.returncode == 0, r.describe()
-    script = folder / "window_session.py"
-    shutil.copy2(HERE / "blender_scripts" / "window_session.py", script)
+    script = copy_window_session(folder)
     args = ["--factory-startup", "--enable-event-simulate", "--addons", EXT_MODULE,
             "--python-exit-code", "17", "--python", blender.inner(script), "--",
             "--asf", blender.inner(asf), "--amc", blender.inner(amc), "--out", blender.inner(folder),
