@@ -17,7 +17,7 @@ import numpy as np
 from bpy.props import EnumProperty, StringProperty
 
 from . import compat, output, ownership, stored
-from .cycle import loop_quality, make_loop, root_quality
+from .cycle import best_start, loop_quality, make_loop, root_quality
 
 _TRAVEL = (('IN_PLACE', "In Place", "Take the root's travel over the floor out: the cycle stays where it starts "
                                     "(its height kept), as game engines' root motion or a treadmill wants"),
@@ -360,7 +360,7 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
     )
     clip: EnumProperty(
         name="Clip",
-        description="The clip the cycle is taken from (its middle), with that clip's own cycle length",
+        description="The clip the cycle is taken from (the loop in it that closes best), with that clip's own cycle length",
         items=_clip_items,
     )
     travel: EnumProperty(name="Root Travel", description="What the loop does with the root's travel over the floor",
@@ -417,7 +417,7 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
             self.report({'ERROR'}, f"Clip {number} ({beh['name']}) is shorter than one cycle ({length} frames)")
             return {'CANCELLED'}
         fcurves = compat.action_fcurves(source, compat.object_slot(obj))
-        first = start + (end - start - length) // 2          # a cycle from the middle of the clip
+        first = best_start(obj, fcurves, start, end, length)     # the loop that closes best in the clip
         quality = loop_quality(obj, fcurves, first, first + length)
         quality.update(root_quality(obj, fcurves, first, first + length,
                                     cm_per_unit=100.0 * context.scene.unit_settings.scale_length))

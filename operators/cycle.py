@@ -20,7 +20,9 @@ Frames ``first`` .. ``first + length`` are sampled on every F-curve. Then:
 * every other curve (and the root's height in both cases) closes by its difference between
   the last and the first frame taken out a growing share per frame.
 
-The figures say how well the source cycle closed before that correction: the largest
+The loop is the one within the clip that closes best (:func:`best_start`): a clip's middle may
+be where the performer turns round or changes step. The figures say how well the source
+cycle closed before that correction: the largest
 rotation of any bone between its first and last pose (the root's turn about up apart), and
 between its rotation per frame leaving the first and arriving at the last (degrees), the
 root's turn about up over the cycle (degrees, counter-clockwise seen from above), and the
@@ -138,6 +140,49 @@ def headings(qs, to_world):
 def turned(q, to_world, angle):
     """``q`` turned by ``angle`` (radians) about the world up."""
     return to_world.inverted() @ Quaternion((0.0, 0.0, 1.0), angle) @ to_world @ q
+
+
+def _turn_between(q0, q1, to_world):
+    """The turn about the world up from rotation ``q0`` to ``q1`` (radians, within a half turn)."""
+    inv = to_world.inverted()
+    step = (to_world @ q1 @ inv) @ (to_world @ q0 @ inv).inverted()
+    if step.w < 0.0:
+        step.negate()
+    return 2.0 * math.atan2(step.z, step.w)
+
+
+#: Extract Cycle tries at most this many starts within a clip (evenly spaced) for its loop.
+MAX_STARTS = 400
+#: Starts whose loops close within this many degrees of the best are as good: the one nearest
+#: the clip's middle is taken.
+SAME_GAP_DEG = 0.1
+
+
+def best_start(obj, fcurves, start, end, length):
+    """The first frame of the loop of ``length`` frames within ``start`` .. ``end`` that closes
+    best: whose largest pose gap of any bone between its first and last frame (the root's turn
+    about up apart, as :func:`loop_quality` measures it) is smallest. Half a cycle is kept from
+    the clip's ends where there is room (they hold the transitions); of loops as good, the one
+    nearest the clip's middle."""
+    middle = start + max(0, end - start - length) // 2
+    lo, hi = start, end - length
+    if hi - lo >= 2 * length:
+        lo, hi = lo + length // 2, hi - length // 2
+    if hi <= lo:
+        return middle
+    starts = np.arange(lo, hi + 1, max(1, -(-(hi - lo + 1) // MAX_STARTS)))
+    root = root_bone(obj, fcurves)
+    worst = np.zeros(starts.size)
+    for bone, (mode, curves) in rotation_curves(obj, fcurves).items():
+        a = [_quat_at(mode, curves, int(f)) for f in starts]
+        b = [_quat_at(mode, curves, int(f) + length) for f in starts]
+        if root is not None and bone == root.name:
+            to_world = _to_world(obj, root)
+            b = [turned(q1, to_world, -_turn_between(q0, q1, to_world)) for q0, q1 in zip(a, b)]
+        gap = np.degrees([q0.rotation_difference(q1).angle for q0, q1 in zip(a, b)])
+        worst = np.maximum(worst, np.minimum(gap, 360.0 - gap))
+    near = starts[worst <= worst.min() + SAME_GAP_DEG]
+    return int(near[np.argmin(np.abs(near - middle))])
 
 
 def loop_quality(obj, fcurves, first, last):

@@ -162,19 +162,16 @@ def test_extract_cycle_loops_without_a_jump_in_the_real_binary(session):
         assert got["result"] == ["FINISHED"], got
         tag, steps = got["tag"], got["steps"]
         assert tag["travel"] == travel and tag["root_bone"] and tag["loop_travel_cm"] > 20, tag
-        # 86_01's walk turns round (its root's heading changes by about half a turn over the cycle):
-        # that turn is travel, reported on its own (the source root's twist about up, whole turns
-        # apart) and no longer a pose gap; what is left of the root's gap is small next to it
+        # the loop is the one in the clip that closes best (86_01's walk turns round and changes step
+        # in its middle): its pose gap is small; the root's turn about up, if any, is travel, reported
+        # on its own (the source root's twist about up, whole turns apart) and taken out, so the loop
+        # faces one way at both ends and does not spin round within the cycle
         gap = got["root_gap"]
+        assert abs((tag["loop_turn_deg"] - gap["twist_deg"] + 180.0) % 360.0 - 180.0) < 5.0, (tag, gap)
         if "86_01" in tag["source"]:
-            assert abs(tag["loop_turn_deg"]) > 90.0, (tag, gap)
-            assert abs((tag["loop_turn_deg"] - gap["twist_deg"] + 180.0) % 360.0 - 180.0) < 5.0, (tag, gap)
-            assert gap["whole_deg"] > 90.0 and gap["swing_deg"] < gap["whole_deg"] / 4, gap
-            assert tag["loop_pose_bone"] != tag["root_bone"] and tag["loop_pose_deg"] < gap["whole_deg"], (tag, gap)
-            # the loop faces one way at both ends, and does not spin round within the cycle (the
-            # turn closed as a pose gap, the short way round, turned it a whole turn per loop)
-            heading = got["heading"]
-            assert abs(heading["end_deg"]) < 1.0 and max(-heading["min_deg"], heading["max_deg"]) < 90.0, heading
+            assert tag["loop_pose_deg"] < 20.0, (tag, gap)
+        heading = got["heading"]
+        assert abs(heading["end_deg"]) < 1.0 and max(-heading["min_deg"], heading["max_deg"]) < 90.0, heading
         print("BSSEG_CYCLE_FIGURES", travel, got["heading"], gap, {k: tag[k] for k in tag if k.startswith("loop_")})
         for what in ("root_cm", "rotation_deg"):        # no step across the seam beyond the largest inside a loop
             assert steps["seam"][what] <= 1.5 * steps["inside"][what] + 1e-6, (travel, what, steps)
