@@ -560,6 +560,21 @@ def session():
     step("done")
 
 
+def select_asset(space, big, name, *, tries):
+    """Select the action asset ``name`` in the Asset Browser ``space`` (area ``big``), trying
+    every quarter second ``tries`` times; the selected asset or None."""
+    asset = None
+    for _ in range(tries):
+        redraw()
+        yield 0.25
+        with override(big):
+            space.activate_file_by_relative_path(relative_path=f"library_assets.blend/Action/{name}")
+            asset = getattr(bpy.context, "asset", None)
+        if asset is not None:
+            break
+    return asset
+
+
 def asset_browser(obj, big):
     """The asset library in the Asset Browser: a clip selected, the context menu with Use Clip on
     Active Rig, the clip put on the rig (linked) and the preview range set to it."""
@@ -586,15 +601,7 @@ def asset_browser(obj, big):
         yield 0.25
     space.params.asset_library_reference = lib.name
     space.params.import_method = 'FOLLOW_PREFS'
-    asset = None
-    for _ in range(120):                  # the library is read in the background
-        redraw()
-        yield 0.25
-        with override(big):
-            space.activate_file_by_relative_path(relative_path=f"library_assets.blend/Action/{name}")
-            asset = getattr(bpy.context, "asset", None)
-        if asset is not None:
-            break
+    asset = yield from select_asset(space, big, name, tries=120)    # the library is read in the background
     checks["selected"] = getattr(asset, "name", None)
     checks["id_type"] = getattr(asset, "id_type", None)
     redraw()
@@ -603,14 +610,7 @@ def asset_browser(obj, big):
     # its behaviour's catalogue opened in the tree (the grid shows that behaviour's clips)
     catalog = asset.metadata.catalog_id
     space.params.catalog_id = catalog
-    for _ in range(20):
-        redraw()
-        yield 0.25
-        with override(big):
-            space.activate_file_by_relative_path(relative_path=f"library_assets.blend/Action/{name}")
-            asset = getattr(bpy.context, "asset", None)
-        if asset is not None:
-            break
+    asset = yield from select_asset(space, big, name, tries=20)
     checks["catalog"] = [catalog, getattr(getattr(asset, "metadata", None), "catalog_id", None)]
     if asset is None:
         return
