@@ -103,12 +103,20 @@ def source_action(tag):
     return act
 
 
+def as_made(action, tag):
+    """Whether ``action`` is still the one the extension made under ``tag``: a cycle keeps the name
+    it was made with (``made_as``); a copy (its tag copied with it, under another name) or one the
+    user renamed is the user's. Tags without ``made_as`` (split clips, earlier cycles) are as made."""
+    return tag.get("made_as", action.name) == action.name
+
+
 def tagged_actions(source_name, kind):
-    """``[(action, tag)]``: the actions of ``kind`` ("clip", "cycle") made from the action ``source_name``."""
+    """``[(action, tag)]``: the actions of ``kind`` ("clip", "cycle") made from the action
+    ``source_name``, as made (:func:`as_made`)."""
     out = []
     for act in bpy.data.actions:
         tag = tag_of(act)
-        if tag is not None and tag.get("source") == source_name and tag.get("kind") == kind:
+        if tag is not None and tag.get("source") == source_name and tag.get("kind") == kind and as_made(act, tag):
             out.append((act, tag))
     return out
 
@@ -434,6 +442,8 @@ class BSSEG_OT_extract_cycle(bpy.types.Operator):
                **{f"loop_{key}": round(quality[key], 3) for key in
                   ("pose_deg", "velocity_deg", "turn_deg", "root_cm", "root_velocity_cm", "travel_cm")}}
         action, _slot, new_curves = _new_tagged_action(obj, f"{source.name} cycle {beh['name']}", tag)
+        tag["made_as"] = action.name                  # its name as made: a copy or a rename is the user's
+        action[output.CLIP_TAG] = json.dumps(tag)
         xs = np.arange(0.0, length + 1.0)             # from frame 0: time 0 in a game engine
         for fc in fcurves:
             group = fc.group.name if fc.group else ""

@@ -75,11 +75,11 @@ def made_actions(source, kinds=("cycle",)):
     """``[(action, tag)]``: the actions of ``kinds`` the extension made from ``source`` (found by
     their tag and the source's record id). The one place Clear asks: Split to Actions' clips
     are of kind ``"clip"``."""
-    from .clips import source_action, tag_of
+    from .clips import as_made, source_action, tag_of
     out = []
     for act in bpy.data.actions:
         tag = tag_of(act) if MADE_TAG in act else None
-        if tag is not None and tag.get("kind") in kinds and source_action(tag) == source:
+        if tag is not None and tag.get("kind") in kinds and as_made(act, tag) and source_action(tag) == source:
             out.append((act, tag))
     return out
 

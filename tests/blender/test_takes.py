@@ -271,3 +271,23 @@ def test_extract_cycle_counts_clips_as_the_list_and_starts_from_the_selected_row
     assert bpy.ops.bsseg.extract_cycle(behavior=str(beh["number"])) == {'FINISHED'}
     (_act, tag), = clips_mod.cycle_actions(action)
     assert tag["clip"] == starts.index(longest[0]) + 1
+
+
+def test_a_copy_or_a_rename_of_our_cycle_is_the_users_clear_and_extract_leave_it(fresh, ext):
+    bpy = fresh
+    obj, action = su.build_rig(bpy, su.take(seed=1)[0], root_travel=True)
+    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
+    assert bpy.ops.bsseg.extract_cycle(clip='LONGEST') == {'FINISHED'}
+    ours = next(a for a, _t in ext.operators.clips.cycle_actions(action))
+    copy = ours.copy()                          # the user's copy: our tag comes with it
+    copy.use_fake_user = True
+    copy_name, copy_digest = copy.name, su.fcurve_digest(copy)
+    assert copy_name != ours.name and "bs_segment_clip" in copy
+    # a second Extract replaces our cycle, not the copy
+    assert bpy.ops.bsseg.extract_cycle(clip='LONGEST') == {'FINISHED'}
+    ours = next(a for a, _t in ext.operators.clips.cycle_actions(action))
+    assert bpy.data.actions.get(copy_name) is not None
+    ours.name = "My walk loop"                  # renamed by the user: theirs from now on
+    assert bpy.ops.bsseg.clear_segmentation() == {'FINISHED'}
+    assert bpy.data.actions.get("My walk loop") is not None
+    assert bpy.data.actions.get(copy_name) is not None and su.fcurve_digest(bpy.data.actions[copy_name]) == copy_digest
