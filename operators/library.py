@@ -67,6 +67,10 @@ def _move_old_blends(out_dir):
         if old not in (e.get("outputs") or ()):
             continue
         src, dst = os.path.join(out_dir, old), os.path.join(out_dir, blend_name(key))
+        try:        # an index line naming a file outside the folder, or through a link in it: not ours
+            output_files.check_within(src, out_dir, "old take file")
+        except output_files.OutputFileError:
+            continue
         if os.path.isfile(src) and not os.path.islink(src) and not os.path.lexists(dst):
             make_folders(dst, out_dir)
             os.replace(src, dst)

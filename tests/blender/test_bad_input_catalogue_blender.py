@@ -780,3 +780,26 @@ def test_batch_a_fifo_is_said_as_a_fifo(ext, tmp_path, monkeypatch, folder_state
     name = "pipe.blend" if where == "blend" else f"{tmp_path}/pipe_01.amc"
     assert err.getvalue() == f"bs_segment: error: {name}: is a FIFO, not a regular file\n"
     assert folder_state(tmp_path) == before
+
+
+@pytest.mark.parametrize("where", ["outside", "through a link"])
+def test_an_old_take_file_the_index_names_outside_the_library_is_not_moved(ext, tmp_path, monkeypatch, where):
+    """An earlier version's take file (``sub/86_01.blend`` beside its report) moves to ``takes/``;
+    one an index line names outside the output folder, or through a link in it, is the user's."""
+    out, outside = tmp_path / "out", tmp_path / "outside"
+    out.mkdir()
+    outside.mkdir()
+    (outside / "90_01.blend").write_bytes(b"the user's")
+    if where == "outside":
+        key = "../outside/90_01.amc"
+    else:
+        (out / "sub").symlink_to(outside)
+        key = "sub/90_01.amc"
+    entries = {key: {"outputs": [key[:-len(".amc")] + ".blend"]}}
+    import importlib
+    library = importlib.import_module(ext.__name__ + ".operators.library")
+    monkeypatch.setattr(importlib.import_module(ext.__name__ + ".bs_segment.library"), "read_index",
+                        lambda _path: entries)
+    library._move_old_blends(str(out))
+    assert (outside / "90_01.blend").read_bytes() == b"the user's"
+    assert not (out / "takes").exists()
