@@ -210,17 +210,11 @@ class BSSEG_OT_show_segmentation(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        action = obj.animation_data.action if obj is not None and obj.animation_data else None
-        summary = output.load_summary(action) if action is not None else None
-        if summary is None:
-            cls.poll_message_set("The active action has no segmentation to show")
+        from .edit import _segmented       # an editable, segmented armature with no Segment running
+        if _segmented(cls, context) is None:
             return False
-        if not compat.is_editable(obj) or not compat.is_editable(action) or not compat.is_editable(context.scene):
-            cls.poll_message_set("The armature, its action or the scene is linked (read-only)")
-            return False
-        if running(obj.name):
-            cls.poll_message_set("Segmenting: wait for it to end, or press Esc to cancel")
+        if not compat.is_editable(context.scene):
+            cls.poll_message_set("The scene is linked (read-only)")
             return False
         return True
 
