@@ -107,12 +107,17 @@ def test_each_action_keeps_its_own_segmentation_and_show_brings_it_back(two_take
     assert (take_b["bs_segment_summary"], _pose(take_b), _own_tracks(ext, obj, take_b)) == b_state[:3]
 
 
-def test_segment_on_an_extracted_cycle_or_a_split_clip_is_refused_with_the_reason(fresh, ext):
-    bpy = fresh
+def _with_cycle(bpy, ext):
+    """A travelling rig, segmented, with the cycle of its longest clip extracted: (rig, take, cycle)."""
     obj, action = su.build_rig(bpy, su.take(seed=1)[0], root_travel=True)
     assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
     assert bpy.ops.bsseg.extract_cycle(clip='LONGEST') == {'FINISHED'}
-    cycle = next(a for a, _t in ext.operators.clips.cycle_actions(action))
+    return obj, action, next(a for a, _t in ext.operators.clips.cycle_actions(action))
+
+
+def test_segment_on_an_extracted_cycle_or_a_split_clip_is_refused_with_the_reason(fresh, ext):
+    bpy = fresh
+    obj, action, cycle = _with_cycle(bpy, ext)
     assert bpy.ops.bsseg.play_cycle(action=cycle.name) == {'FINISHED'}
     before = su.snapshot(bpy)
     why = _why(ext, bpy, "BSSEG_OT_segment_action")
@@ -275,10 +280,7 @@ def test_extract_cycle_counts_clips_as_the_list_and_starts_from_the_selected_row
 
 def test_a_copy_or_a_rename_of_our_cycle_is_the_users_clear_and_extract_leave_it(fresh, ext):
     bpy = fresh
-    obj, action = su.build_rig(bpy, su.take(seed=1)[0], root_travel=True)
-    assert bpy.ops.bsseg.segment_action() == {'FINISHED'}
-    assert bpy.ops.bsseg.extract_cycle(clip='LONGEST') == {'FINISHED'}
-    ours = next(a for a, _t in ext.operators.clips.cycle_actions(action))
+    obj, action, ours = _with_cycle(bpy, ext)
     copy = ours.copy()                          # the user's copy: our tag comes with it
     copy.use_fake_user = True
     copy_name, copy_digest = copy.name, su.fcurve_digest(copy)
