@@ -186,8 +186,11 @@ def fingerprint(specs, settings):
 
 def read_state(out_dir):
     """What the last run wrote (``STATE_NAME``), ``{}`` when there is none or it does not read."""
+    path = os.path.join(out_dir, STATE_NAME)
+    if not os.path.isfile(path) or os.path.islink(path):       # a FIFO would block, a link is not ours
+        return {}
     try:
-        with open(os.path.join(out_dir, STATE_NAME), encoding="utf-8") as fh:
+        with open(path, encoding="utf-8") as fh:
             state = json.load(fh)
         return state if isinstance(state, dict) else {}
     except (OSError, ValueError):

@@ -66,7 +66,8 @@ def check_asset_outputs(out_dir, rels, inputs=()):
     if os.path.islink(folder) or (os.path.lexists(folder) and not os.path.isdir(folder)):
         raise BSSegmentError(f"asset folder {folder} is not a folder of the library's: refusing to write there")
     for path, label in ((cats, "asset catalogues"), (assets, "asset library"),
-                        (os.path.join(out_dir, CATALOG_NAME), "asset catalogues")):
+                        (os.path.join(out_dir, CATALOG_NAME), "asset catalogues"),
+                        (os.path.join(out_dir, STATE_NAME), "asset library record")):
         if os.path.islink(path):
             raise BSSegmentError(f"{label} {path} is a symlink (to {os.readlink(path)}): refusing to write "
                                  f"through a link in {out_dir}")
@@ -170,9 +171,12 @@ def write_asset_library(bpy, out_dir, import_take, save_copy, inputs, settings=N
              "clips": made}
     output_files.write_text(os.path.join(out_dir, STATE_NAME), json.dumps(state, indent=1, sort_keys=True) + "\n",
                             inputs=inputs, label="asset library record", within=out_dir)
-    for old in (os.path.join(out_dir, ASSETS_NAME), old_cats):    # an earlier version's layout: ours, moved
-        if os.path.isfile(old) and not os.path.islink(old):
-            os.remove(old)
+    # an earlier version's layout (the asset file and catalogues beside the index): named as ours, but
+    # nothing records them as the library's, so they stay and the run says so
+    for old in (os.path.join(out_dir, ASSETS_NAME), old_cats):
+        if os.path.lexists(old) and progress is not None:
+            progress.write(f"note: asset library: {old} is left as it is (the layout before {ASSETS_FOLDER}/); "
+                           f"remove it once Blender's asset library is {folder}\n")
     return state.get("clips", made), len(behaviors), fresh
 
 

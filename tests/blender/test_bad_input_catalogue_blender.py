@@ -640,6 +640,11 @@ ASSET_CASES = [
     ("asset-folder-a-link", lambda f: ((f / "out").mkdir(), (f / "elsewhere").mkdir(),
                                        os.symlink(f / "elsewhere", f / "out" / "assets")),
      "asset folder {folder}/out/assets is not a folder of the library's: refusing to write there"),
+    ("record-a-link", _out_with(lambda o: os.symlink("../../mine.txt", o.parent / "asset_library.json")),
+     "asset library record {folder}/out/asset_library.json is a symlink (to ../../mine.txt): refusing to write "
+     "through a link in {folder}/out"),
+    ("record-a-fifo", _out_with(lambda o: os.mkfifo(o.parent / "asset_library.json")), 
+     "asset library record {folder}/out/asset_library.json is a FIFO, not a regular file: refusing to write there"),
 ]
 
 
